@@ -1,0 +1,64 @@
+"""The algorithms, by name: their configuration dataclasses, presets and classes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from subgoal.algorithms.base import Algorithm
+from subgoal.algorithms.flat import FlatConfig, FlatDDQN
+from subgoal.learners.her import HERConfig
+from subgoal.worlds.core import World
+
+
+@dataclass(frozen=True)
+class AlgorithmEntry:
+    """An algorithm name: how to build its default config and the algorithm itself.
+
+    ``presets`` maps a preset name to dotted overrides of the full run config.
+    """
+
+    cls: type[Algorithm]
+    default_config: Callable[[], Any]
+    presets: dict[str, dict[str, Any]]
+    summary: str
+
+
+# The thesis protocol: Table A.3 networks, the original's raw-integer inputs,
+# k = 1 'future' HER including the transition itself, 50k episodes as the thesis's plots.
+_FLAT_THESIS = {
+    "agent.q.hidden": [128, 128, 128, 128],
+    "agent.q.encoding": "raw",
+    "protocol.episodes": 50_000,
+}
+# What the original code did where it differs from the thesis text (original-code.md §2.4).
+_FLAT_ORIGINAL = {
+    "agent.q.hidden": [256, 256],
+    "agent.q.encoding": "raw",
+    "agent.her.terminal_on_success": False,
+}
+
+ALGORITHMS: dict[str, AlgorithmEntry] = {
+    "ddqn": AlgorithmEntry(
+        FlatDDQN,
+        lambda: FlatConfig(her=HERConfig(relabels=0)),
+        {"default": {}, "thesis": _FLAT_THESIS, "original": _FLAT_ORIGINAL},
+        "flat goal-conditioned Double DQN",
+    ),
+    "ddqn-her": AlgorithmEntry(
+        FlatDDQN,
+        FlatConfig,
+        {"default": {}, "thesis": _FLAT_THESIS, "original": _FLAT_ORIGINAL},
+        "flat goal-conditioned Double DQN with hindsight relabelling",
+    ),
+}
+
+
+def algorithm_entry(name: str) -> AlgorithmEntry:
+    if name not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm {name!r}; choose one of {', '.join(ALGORITHMS)}")
+    return ALGORITHMS[name]
+
+
+def build_algorithm(name: str, world: World, cfg: Any, seed: int) -> Algorithm:
+    return algorithm_entry(name).cls(world, cfg, seed)

@@ -1,0 +1,123 @@
+"""What every algorithm offers the training harness.
+
+An algorithm owns its learners and random streams; the harness owns the
+protocol (when to evaluate, what to log, checkpoints). They meet here.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+
+from subgoal.worlds.core import World
+
+# Failure reasons of a test episode (thesis §5.1 and original-code.md §2.1 "Test").
+SUCCESS = ""
+TIMEOUT = "timeout"  # the world's step limit (120 at 15x15)
+PROPOSALS = "proposals"  # more than H_h subgoal proposals
+STUCK = "stuck"  # a low run ended where it started
+FAILURES = (TIMEOUT, PROPOSALS, STUCK)
+
+
+@dataclass
+class EpisodeStats:
+    """What one training episode did."""
+
+    success: bool
+    steps: int
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class TestResults:
+    """Greedy test episodes, one entry each.
+
+    Attributes:
+        steps: Primitive steps taken.
+        success: Whether the goal was reached.
+        failure: A reason from ``FAILURES`` for each failed episode, "" otherwise.
+        subgoals: Subgoals proposed per episode (hierarchies only).
+        low_runs: Low runs started, summed over the episodes (hierarchies only).
+        low_successes: Low runs that reached their target (hierarchies only).
+    """
+
+    steps: np.ndarray
+    success: np.ndarray
+    failure: np.ndarray
+    subgoals: np.ndarray | None = None
+    low_runs: int = 0
+    low_successes: int = 0
+
+
+@dataclass
+class Trace:
+    """One episode for pictures: the pose after every step and the subgoal stack then."""
+
+    goal: int
+    poses: list[int]
+    stacks: list[list[int]]
+    success: bool
+
+
+class Algorithm(ABC):
+    """A trainable agent for one world.
+
+    Subclasses define ``name``, take ``(world, cfg, seed)`` and keep every
+    random stream they use in ``self.rngs`` so that checkpoints capture them.
+    """
+
+    name: ClassVar[str]
+    hierarchical: ClassVar[bool] = False
+
+    def __init__(self, world: World, cfg: Any, seed: int):
+        self.world = world
+        self.cfg = cfg
+        streams = np.random.SeedSequence(seed).spawn(4)
+        self.rngs: dict[str, np.random.Generator] = {
+            name: np.random.default_rng(s) for name, s in zip(("episodes", "explore", "replay", "high"), streams)
+        }
+        torch.manual_seed(seed)
+
+    @abstractmethod
+    def train_episode(self, episode: int) -> EpisodeStats:
+        """Run training episode ``episode`` (0-based) and learn from it."""
+
+    @abstractmethod
+    def test(self, starts: np.ndarray, goals: np.ndarray) -> TestResults:
+        """Greedy episodes from the given start poses to the given goal ids; no learning."""
+
+    @abstractmethod
+    def trace(self, start: int, goal: int) -> Trace:
+        """One greedy episode recorded step by step."""
+
+    def exploration(self, episode: int) -> float:
+        """The exploration rate of an episode, for the logs."""
+        return float("nan")
+
+    def diagnostics(self) -> dict[str, float]:
+        """Algorithm-specific numbers for the logs (buffer sizes, losses, ...)."""
+        return {}
+
+    @abstractmethod
+    def learner_state(self) -> dict:
+        """Networks, optimisers and buffers, as nested dicts of tensors, arrays and numbers."""
+
+    @abstractmethod
+    def load_learner_state(self, state: dict) -> None: ...
+
+    def state_dict(self) -> dict:
+        return {
+            "learners": self.learner_state(),
+            "rngs": {name: rng.bit_generator.state for name, rng in self.rngs.items()},
+            "torch_rng": torch.get_rng_state(),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.load_learner_state(state["learners"])
+        for name, rng in self.rngs.items():
+            rng.bit_generator.state = state["rngs"][name]
+        torch.set_rng_state(state["torch_rng"])

@@ -1,0 +1,9 @@
+"""Errors that the command line reports as one line and exit status 2."""
+
+
+class UsageError(Exception):
+    """Bad input from the user: unknown names, invalid configuration, foreign files."""
+
+
+class CheckpointError(UsageError):
+    """A checkpoint that is missing, corrupt, or from another run."""

@@ -1,0 +1,116 @@
+"""The experiment commands of the CLI: train, eval, plot."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from subgoal.experiments.config import parse_set
+    from subgoal.experiments.setup import resolve_config
+    from subgoal.experiments.trainer import Trainer
+
+    if args.resume is not None:
+        if args.algo or args.env or args.set or args.config or args.episodes or args.seed is not None:
+            print("subgoal train: --resume continues a run as configured; give no other options", file=sys.stderr)
+            return 2
+        trainer = Trainer.resume(args.resume, quiet=args.quiet)
+        out = args.resume
+    else:
+        if not args.algo:
+            print("subgoal train: error: --algo is required (or --resume DIR)", file=sys.stderr)
+            return 2
+        cfg = resolve_config(
+            args.algo,
+            preset=args.preset,
+            files=args.config or [],
+            overrides=parse_set(args.set or []),
+            env=args.env,
+            seed=args.seed,
+            protocol={"episodes": args.episodes} if args.episodes else None,
+        )
+        out = args.out or Path("runs") / f"{cfg.algo}-{Path(cfg.env).stem}-s{cfg.seed}"
+        trainer = Trainer.create(cfg, out, overwrite=args.overwrite, quiet=args.quiet)
+    try:
+        result = trainer.train()
+    except KeyboardInterrupt:
+        print(f"subgoal train: interrupted; continue with: subgoal train --resume {out}", file=sys.stderr)
+        return 130
+    print_result(result)
+    print(f"run directory: {out}")
+    return 0
+
+
+def print_result(result: dict) -> None:
+    keys = [
+        "algo", "env", "seed", "episodes_trained", "test_episodes", "success_rate", "mean_steps",
+        "mean_steps_success", "optimal_mean_steps", "steps_over_optimal", "subgoals_per_episode",
+        "low_success", "fail_timeout", "fail_proposals", "fail_stuck", "wall_seconds", "env_steps",
+    ]
+    width = max(len(k) for k in keys)
+    for key in keys:
+        if key in result:
+            value = result[key]
+            text = f"{value:.4g}" if isinstance(value, float) else str(value)
+            print(f"{key:<{width}}  {text}")
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from subgoal.experiments.trainer import Trainer
+
+    trainer = Trainer.load(args.run, quiet=True)
+    if trainer.episode == 0:
+        print(f"subgoal eval: error: {args.run} has no checkpoint yet", file=sys.stderr)
+        return 2
+    result = trainer.final_test(episodes=args.episodes, seed=args.seed, write=False)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print_result(result)
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from subgoal.experiments.plots import plot_runs
+
+    plot_runs(args.runs, args.out, labels=args.label)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def add_experiment_commands(sub) -> None:
+    from subgoal.algorithms import ALGORITHMS
+
+    p = sub.add_parser(
+        "train",
+        help="train an algorithm (or continue a run with --resume)",
+        description="Train one algorithm on one world into a run directory.",
+    )
+    p.add_argument("--algo", choices=list(ALGORITHMS), help="algorithm to train")
+    p.add_argument("--env", help="world: short name, gymnasium id, original id or map file (default FourRooms-15x15)")
+    p.add_argument("--episodes", type=int, help="training episodes (default 25000; the thesis preset 50000)")
+    p.add_argument("--seed", type=int, help="the one seed of the run: world draws, exploration, replay, torch")
+    p.add_argument("--out", type=Path, help="run directory (default runs/ALGO-ENV-sSEED)")
+    p.add_argument("--preset", default="default", help="configuration preset: default, thesis or original")
+    p.add_argument("--config", type=Path, action="append", help="YAML file of configuration overrides")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override one key, e.g. agent.q.lr=1e-3")
+    p.add_argument("--resume", type=Path, metavar="DIR", help="continue an interrupted run from its checkpoint")
+    p.add_argument("--overwrite", action="store_true", help="replace a run already in --out")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("eval", help="test a trained run (greedy episodes)")
+    p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("--episodes", type=int, default=1000, help="test episodes (default 1000)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the test draws (default: the run's seed)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_eval)
+
+    p = sub.add_parser("plot", help="learning curves of one or more runs (mean and 95%% band)")
+    p.add_argument("runs", type=Path, nargs="+", help="run directories; runs of the same algo and world are pooled")
+    p.add_argument("--out", type=Path, required=True, help="output PNG")
+    p.add_argument("--label", action="append", help="legend label per group (default algo/world)")
+    p.set_defaults(func=_cmd_plot)

@@ -1,0 +1,194 @@
+"""Typed run configuration: dataclasses, presets, YAML files and ``--set key=value``.
+
+Resolution order: the algorithm's defaults, then a preset, then a YAML file,
+then ``--set`` overrides, then the explicit command-line flags. Unknown keys
+and values of the wrong type or range are refused with one clear message.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from subgoal.errors import UsageError
+
+
+@dataclass
+class ProtocolConfig:
+    """Training length and the evaluation protocol (thesis §5: every 50 episodes,
+    50 greedy test episodes; a final 1000-episode test).
+
+    Attributes:
+        episodes: Training episodes (the original scripts' default 25k; the thesis plots 50k).
+        eval_every: Episodes between evaluations.
+        eval_episodes: Greedy episodes per evaluation.
+        test_episodes: Episodes of the final test.
+        checkpoint_every: Episodes between checkpoints (a multiple of ``eval_every``).
+        max_episode_steps: The world's step limit; null keeps 4 * (width + height), 120 at 15x15.
+        torch_threads: Torch intra-op threads. 1 is fastest for these small networks on this machine
+            (benchmarks/train_speed.py).
+    """
+
+    episodes: int = 25_000
+    eval_every: int = 50
+    eval_episodes: int = 50
+    test_episodes: int = 1000
+    checkpoint_every: int = 50
+    max_episode_steps: int | None = None
+    torch_threads: int = 1
+
+    def validate(self) -> None:
+        for name in ("episodes", "eval_every", "eval_episodes", "test_episodes", "checkpoint_every", "torch_threads"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"protocol.{name} must be positive, got {getattr(self, name)}")
+        if self.checkpoint_every % self.eval_every:
+            raise ValueError(
+                f"protocol.checkpoint_every ({self.checkpoint_every}) must be a multiple of "
+                f"protocol.eval_every ({self.eval_every})"
+            )
+        if self.max_episode_steps is not None and self.max_episode_steps <= 0:
+            raise ValueError(f"protocol.max_episode_steps must be positive, got {self.max_episode_steps}")
+
+
+@dataclass
+class TrainConfig:
+    """Everything that determines a run. Saved as the run's ``config.yaml``."""
+
+    algo: str
+    env: str = "FourRooms-15x15"
+    seed: int = 0
+    protocol: ProtocolConfig = field(default_factory=ProtocolConfig)
+    agent: Any = None
+
+    def validate(self) -> None:
+        self.protocol.validate()
+        self.agent.validate()
+
+
+# --- conversion between dataclasses and plain data ------------------------------------
+def to_dict(obj) -> Any:
+    if dataclasses.is_dataclass(obj):
+        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, tuple):
+        return [to_dict(v) for v in obj]
+    return obj
+
+
+def _coerce(value: Any, annotation: Any, key: str) -> Any:
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType):
+        options = typing.get_args(annotation)
+        if value is None and type(None) in options:
+            return None
+        errors = []
+        for option in options:
+            if option is type(None):
+                continue
+            try:
+                return _coerce(value, option, key)
+            except UsageError as exc:
+                errors.append(str(exc))
+        raise UsageError(errors[0] if errors else f"{key}: invalid value {value!r}")
+    if origin is typing.Literal:
+        choices = typing.get_args(annotation)
+        if value not in choices:
+            raise UsageError(f"{key} must be one of {', '.join(map(str, choices))}, got {value!r}")
+        return value
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise UsageError(f"{key} must be a list, got {value!r}")
+        (item, *_rest) = typing.get_args(annotation)
+        return tuple(_coerce(v, item, f"{key}[{i}]") for i, v in enumerate(value))
+    if annotation is bool:
+        if not isinstance(value, bool):
+            raise UsageError(f"{key} must be true or false, got {value!r}")
+        return value
+    if annotation is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            raise UsageError(f"{key} must be an integer, got {value!r}")
+        return value
+    if annotation is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise UsageError(f"{key} must be a number, got {value!r}")
+        return float(value)
+    if annotation is str:
+        if not isinstance(value, str):
+            raise UsageError(f"{key} must be a string, got {value!r}")
+        return value
+    if annotation is Any:
+        return value
+    raise UsageError(f"{key}: unsupported type {annotation!r}")
+
+
+def apply(obj, updates: dict, prefix: str = "") -> None:
+    """Set nested fields of a dataclass from a plain dict, refusing unknown keys."""
+    if not isinstance(updates, dict):
+        raise UsageError(f"{prefix.rstrip('.') or 'config'} must be a mapping, got {updates!r}")
+    hints = typing.get_type_hints(type(obj))
+    names = {f.name for f in dataclasses.fields(obj)}
+    for key, value in updates.items():
+        full = f"{prefix}{key}"
+        if key not in names:
+            close = [n for n in names if n.startswith(str(key)[:3])]
+            hint = f" (known here: {', '.join(sorted(names))})" if not close else f"; did you mean {close[0]}?"
+            raise UsageError(f"unknown config key {full!r}{hint}")
+        current = getattr(obj, key)
+        if dataclasses.is_dataclass(current):
+            apply(current, value, f"{full}.")
+        else:
+            setattr(obj, key, _coerce(value, hints[key], full))
+
+
+def dotted_to_nested(pairs: dict[str, Any]) -> dict:
+    nested: dict = {}
+    for dotted, value in pairs.items():
+        node = nested
+        parts = dotted.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise UsageError(f"config key {dotted!r} conflicts with another override")
+        node[parts[-1]] = value
+    return nested
+
+
+def parse_set(items: list[str]) -> dict:
+    """``["agent.q.lr=1e-3", ...]`` -> nested dict; values parsed as YAML scalars/lists."""
+    pairs = {}
+    for item in items:
+        if "=" not in item:
+            raise UsageError(f"--set expects key=value, got {item!r}")
+        key, raw = item.split("=", 1)
+        try:
+            pairs[key.strip()] = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise UsageError(f"--set {key}: cannot parse value {raw!r}") from None
+    return dotted_to_nested(pairs)
+
+
+def load_yaml(path: str | Path) -> dict:
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except OSError as exc:
+        raise UsageError(f"cannot read config file {str(path)!r}: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise UsageError(f"config file {str(path)!r} is not valid YAML ({exc.__class__.__name__})") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise UsageError(f"config file {str(path)!r} must hold a mapping")
+    return data
+
+
+def save_yaml(cfg: TrainConfig, path: Path) -> None:
+    from subgoal.experiments.files import atomic_write_text
+
+    atomic_write_text(path, yaml.safe_dump(to_dict(cfg), sort_keys=False))

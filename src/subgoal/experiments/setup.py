@@ -1,0 +1,66 @@
+"""Resolving a run configuration from defaults, presets, files and overrides."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from subgoal.algorithms import algorithm_entry
+from subgoal.errors import UsageError
+from subgoal.experiments.config import TrainConfig, apply, dotted_to_nested, load_yaml
+from subgoal.worlds import world_name
+from subgoal.worlds.layout import Layout
+
+
+def canonical_env(name: str) -> str:
+    """Short world name, or the map file path as given."""
+    if name.endswith(".txt") or Path(name).is_file():
+        Layout.from_file(name)  # refuse a malformed map before anything runs
+        return name
+    return world_name(name)
+
+
+def resolve_config(
+    algo: str,
+    preset: str = "default",
+    files: list[Path] | tuple = (),
+    overrides: dict | None = None,
+    **flags: Any,
+) -> TrainConfig:
+    """Defaults -> preset -> YAML files -> overrides (nested dict) -> explicit flags."""
+    entry = algorithm_entry(algo)
+    if preset not in entry.presets:
+        raise UsageError(f"unknown preset {preset!r} for {algo}; choose one of {', '.join(entry.presets)}")
+    cfg = TrainConfig(algo=algo, agent=entry.default_config())
+    apply(cfg, dotted_to_nested(entry.presets[preset]))
+    for path in files:
+        data = load_yaml(path)
+        if "algo" in data and data.pop("algo") != algo:
+            raise UsageError(f"config file {str(path)!r} is for another algorithm")
+        apply(cfg, data)
+    if overrides:
+        if "algo" in overrides:
+            raise UsageError("the algorithm is chosen with --algo, not --set")
+        apply(cfg, overrides)
+    apply(cfg, {k: v for k, v in flags.items() if v is not None})
+    cfg.env = canonical_env(cfg.env)
+    try:
+        cfg.validate()
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    return cfg
+
+
+def load_run_config(run_dir: Path) -> TrainConfig:
+    path = Path(run_dir) / "config.yaml"
+    if not path.is_file():
+        raise UsageError(f"{str(run_dir)!r} is not a run directory (no config.yaml)")
+    data = load_yaml(path)
+    algo = data.pop("algo", None)
+    if not isinstance(algo, str):
+        raise UsageError(f"{str(path)!r} names no algorithm")
+    entry = algorithm_entry(algo)
+    cfg = TrainConfig(algo=algo, agent=entry.default_config())
+    apply(cfg, data)
+    cfg.validate()
+    return cfg

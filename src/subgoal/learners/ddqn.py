@@ -1,0 +1,192 @@
+"""Goal-conditioned Double DQN: a universal value function Q(state, goal, action).
+
+The learner is independent of any episode loop: the flat baselines and the low
+level of every hierarchy feed it transitions of pose and goal ids and call
+``update``. Thesis §2.6.1.4 and Table A.3.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from torch import nn
+
+from subgoal.learners.networks import ENCODINGS, Encoder, EncodingName, mlp
+from subgoal.learners.replay import ReplayBuffer
+from subgoal.worlds.core import N_ACTIONS, World
+
+
+@dataclass
+class DDQNConfig:
+    """Goal-conditioned DDQN. Defaults: thesis Table A.3 unless noted.
+
+    Attributes:
+        hidden: Hidden layer widths. Table A.3: (128,)*4; the original code (256, 256).
+        encoding: ``"onehot"`` (scaled x, y and one-hot direction) or ``"raw"``
+            (the original's unscaled integers). Default chosen by measurement,
+            see docs/results.md.
+        lr: AdamW learning rate (Table A.3: 3e-4).
+        weight_decay: AdamW weight decay (torch default 0.01, "AdamW (default)").
+        gamma: Discount (Table A.3: 1).
+        tau: Soft target update after every gradient step (Table A.3: 0.005).
+        buffer_size: Replay capacity (Table A.3: 5e5).
+        batch_size: Minibatch (Table A.2: 256).
+        updates_per_episode: Gradient steps after every episode (original: 5).
+    """
+
+    hidden: tuple[int, ...] = (128, 128, 128, 128)
+    encoding: EncodingName = "onehot"
+    lr: float = 3e-4
+    weight_decay: float = 0.01
+    gamma: float = 1.0
+    tau: float = 0.005
+    buffer_size: int = 500_000
+    batch_size: int = 256
+    updates_per_episode: int = 5
+
+    def validate(self, prefix: str = "") -> None:
+        if not self.hidden or any(int(h) <= 0 for h in self.hidden):
+            raise ValueError(f"{prefix}hidden must be positive widths, got {self.hidden}")
+        if self.encoding not in ENCODINGS:
+            raise ValueError(f"{prefix}encoding must be one of {', '.join(ENCODINGS)}, got {self.encoding!r}")
+        if self.lr <= 0:
+            raise ValueError(f"{prefix}lr must be positive, got {self.lr}")
+        if not 0.0 <= self.gamma <= 1.0:
+            raise ValueError(f"{prefix}gamma must lie in [0, 1], got {self.gamma}")
+        if not 0.0 < self.tau <= 1.0:
+            raise ValueError(f"{prefix}tau must lie in (0, 1], got {self.tau}")
+        for name in ("buffer_size", "batch_size"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{prefix}{name} must be positive, got {getattr(self, name)}")
+        if self.updates_per_episode < 0:
+            raise ValueError(f"{prefix}updates_per_episode must be >= 0, got {self.updates_per_episode}")
+
+
+TRANSITION_FIELDS = {
+    "state": np.int32,
+    "action": np.int8,
+    "reward": np.float32,
+    "next_state": np.int32,
+    "goal": np.int32,
+    "done": np.bool_,
+}
+
+
+@dataclass
+class UpdateStats:
+    loss: float = float("nan")
+    q_mean: float = float("nan")
+    extra: dict = field(default_factory=dict)
+
+
+class GoalDDQN:
+    """Double DQN over (pose id, goal id) with its own replay buffer.
+
+    Args:
+        world: Supplies the encodings and the sizes.
+        cfg: Hyper-parameters.
+        rng: Generator for replay sampling.
+    """
+
+    def __init__(self, world: World, cfg: DDQNConfig, rng: np.random.Generator):
+        cfg.validate()
+        self.cfg = cfg
+        self.world = world
+        self.rng = rng
+        self.encoder = Encoder(world, cfg.encoding)
+        n_in = self.encoder.pose_dim + self.encoder.goal_dim
+        self.q = mlp(n_in, tuple(cfg.hidden), N_ACTIONS)
+        self.q_target = mlp(n_in, tuple(cfg.hidden), N_ACTIONS)
+        self.q_target.load_state_dict(self.q.state_dict())
+        self.q_target.requires_grad_(False)
+        self.optimizer = torch.optim.AdamW(
+            self.q.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True
+        )
+        self.buffer = ReplayBuffer(cfg.buffer_size, TRANSITION_FIELDS)
+        self._online = list(self.q.parameters())
+        self._target = list(self.q_target.parameters())
+        self.version = 0  # bumped by every update; greedy caches key on it
+        self.gradient_steps = 0
+
+    # --- acting -------------------------------------------------------------------
+    def _inputs(self, poses, goals) -> torch.Tensor:
+        return torch.cat([self.encoder.states(poses), self.encoder.goals(goals)], dim=1)
+
+    @torch.no_grad()
+    def q_values(self, poses, goals) -> np.ndarray:
+        """(n, 3) Q values of pose/goal id pairs, one batched forward."""
+        return self.q(self._inputs(poses, goals)).numpy()
+
+    @torch.no_grad()
+    def greedy(self, poses, goals) -> np.ndarray:
+        """Greedy actions for a batch of (pose, goal) ids; ties go to the lowest action."""
+        return self.q(self._inputs(poses, goals)).argmax(dim=1).numpy()
+
+    @torch.no_grad()
+    def greedy_table(self, goal: int) -> list[int]:
+        """Greedy action of every pose for one goal: one forward pass over all poses.
+
+        The weights do not change within an episode, so a flat episode acts from
+        this table with no network call per step.
+        """
+        poses = np.arange(self.world.n_poses)
+        return self.greedy(poses, np.full(self.world.n_poses, goal)).tolist()
+
+    # --- learning -------------------------------------------------------------------
+    def store(self, state, action, reward, next_state, goal, done) -> None:
+        self.buffer.add(state=state, action=action, reward=reward, next_state=next_state, goal=goal, done=done)
+
+    def update(self, n_steps: int | None = None) -> UpdateStats:
+        """``n_steps`` gradient steps (default ``updates_per_episode``) on minibatches."""
+        n_steps = self.cfg.updates_per_episode if n_steps is None else n_steps
+        if len(self.buffer) == 0 or n_steps == 0:
+            return UpdateStats()
+        losses, qs = [], []
+        for _ in range(n_steps):
+            loss, q_mean = self._gradient_step(self.buffer.sample(self.rng, self.cfg.batch_size))
+            losses.append(loss)
+            qs.append(q_mean)
+        self.version += 1
+        return UpdateStats(loss=float(torch.stack(losses).mean()), q_mean=float(torch.stack(qs).mean()))
+
+    def _gradient_step(self, batch: dict[str, np.ndarray]):
+        goal = batch["goal"]
+        x = self._inputs(batch["state"], goal)
+        x_next = self._inputs(batch["next_state"], goal)
+        action = torch.from_numpy(batch["action"].astype(np.int64))
+        reward = torch.from_numpy(batch["reward"])
+        not_done = torch.from_numpy(~batch["done"]).float()
+        with torch.no_grad():
+            # Double DQN: the online net picks the next action, the target net scores it.
+            best = self.q(x_next).argmax(dim=1, keepdim=True)
+            next_q = self.q_target(x_next).gather(1, best).squeeze(1)
+            target = reward + self.cfg.gamma * not_done * next_q
+        q = self.q(x).gather(1, action.unsqueeze(1)).squeeze(1)
+        loss = nn.functional.mse_loss(q, target)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        with torch.no_grad():
+            torch._foreach_lerp_(self._target, self._online, self.cfg.tau)
+        self.gradient_steps += 1
+        return loss.detach(), q.detach().mean()
+
+    # --- checkpointing --------------------------------------------------------------
+    def state_dict(self) -> dict:
+        return {
+            "q": self.q.state_dict(),
+            "q_target": self.q_target.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "gradient_steps": self.gradient_steps,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.q.load_state_dict(state["q"])
+        self.q_target.load_state_dict(state["q_target"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.buffer.load_state_dict(state["buffer"])
+        self.gradient_steps = int(state["gradient_steps"])
+        self.version += 1

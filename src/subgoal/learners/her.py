@@ -1,0 +1,62 @@
+"""Hindsight experience relabelling ('future' strategy), vectorised over an episode."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class HERConfig:
+    """Hindsight relabelling of low-level / flat transitions (thesis §3.2, §4.3.1).
+
+    Attributes:
+        relabels: Relabelled copies per transition (k); 0 disables HER.
+        include_self: Whether a transition's own next state may be its new goal
+            ('future' inclusive, as the original and Stable-Baselines3).
+        terminal_on_success: Mark a relabelled transition that reaches its new
+            goal as terminal. The original code kept the old flag (a bug: the
+            success then bootstraps); see docs/fidelity.md.
+    """
+
+    relabels: int = 1
+    include_self: bool = True
+    terminal_on_success: bool = True
+
+    def validate(self) -> None:
+        if self.relabels < 0:
+            raise ValueError(f"her.relabels must be >= 0, got {self.relabels}")
+
+
+def future_relabel(
+    next_goal: np.ndarray, done: np.ndarray, cfg: HERConfig, rng: np.random.Generator
+) -> dict[str, np.ndarray] | None:
+    """Relabelled copies of one trajectory's transitions.
+
+    Args:
+        next_goal: (T,) the goal id achieved by each transition's next state.
+        done: (T,) the transitions' stored terminal flags.
+        cfg: The relabelling options.
+        rng: Source of the future indices.
+
+    Returns:
+        ``index`` (which transition each copy relabels), ``goal``, ``reward``
+        (0 if the copy reaches its new goal, else -1) and ``done``; or None
+        when there is nothing to relabel.
+    """
+    T = len(next_goal)
+    if cfg.relabels == 0 or T == 0:
+        return None
+    index = np.repeat(np.arange(T), cfg.relabels)
+    lo = index if cfg.include_self else index + 1
+    keep = lo < T
+    index, lo = index[keep], lo[keep]
+    if len(index) == 0:
+        return None
+    future = lo + (rng.random(len(index)) * (T - lo)).astype(np.int64)
+    goal = next_goal[future]
+    achieved = next_goal[index] == goal
+    reward = achieved.astype(np.float32) - 1.0
+    new_done = achieved if cfg.terminal_on_success else done[index]
+    return {"index": index, "goal": goal, "reward": reward, "done": new_done.astype(bool)}

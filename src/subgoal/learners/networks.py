@@ -1,0 +1,72 @@
+"""Networks and input encodings shared by the learners.
+
+Inputs are pose and goal *ids*; an ``Encoder`` turns them into float features
+by gathering rows of precomputed tables, so no per-sample Python runs when a
+batch is encoded.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+import torch
+from torch import nn
+
+from subgoal.worlds.core import N_DIRS, World
+
+EncodingName = Literal["raw", "onehot"]
+ENCODINGS: tuple[str, ...] = ("raw", "onehot")
+
+
+def mlp(n_in: int, hidden: tuple[int, ...], n_out: int) -> nn.Sequential:
+    """Linear -> ReLU for every hidden layer, then a final Linear."""
+    layers: list[nn.Module] = []
+    for width in hidden:
+        layers += [nn.Linear(n_in, width), nn.ReLU()]
+        n_in = width
+    layers.append(nn.Linear(n_in, n_out))
+    return nn.Sequential(*layers)
+
+
+def _pose_features(xyd: np.ndarray, world: World, encoding: EncodingName) -> np.ndarray:
+    if encoding == "raw":
+        # The original fed the integers as floats, unscaled.
+        return xyd.astype(np.float32)
+    # Coordinates scaled to [0, 1], direction one-hot: every input on the same scale.
+    scale = np.array([max(world.layout.width - 1, 1), max(world.layout.height - 1, 1)], dtype=np.float32)
+    xy = xyd[:, :2].astype(np.float32) / scale
+    if xyd.shape[1] == 2:
+        return xy
+    onehot = np.eye(N_DIRS, dtype=np.float32)[xyd[:, 2]]
+    return np.concatenate([xy, onehot], axis=1)
+
+
+class Encoder:
+    """Feature tables for poses and goals of one world.
+
+    ``pose_table[p]`` and ``goal_table[g]`` are the features of pose id ``p``
+    and goal id ``g``; ``states(ids)`` / ``goals(ids)`` gather a batch.
+    """
+
+    def __init__(self, world: World, encoding: EncodingName):
+        if encoding not in ENCODINGS:
+            raise ValueError(f"unknown encoding {encoding!r}; choose one of {', '.join(ENCODINGS)}")
+        self.encoding = encoding
+        self.pose_table = torch.from_numpy(_pose_features(world.pose_xyd, world, encoding))
+        goal_xy = world.goal_xy(np.arange(world.n_goals))
+        self.goal_table = torch.from_numpy(_pose_features(goal_xy, world, encoding))
+        self.pose_dim = self.pose_table.shape[1]
+        self.goal_dim = self.goal_table.shape[1]
+
+    def states(self, ids) -> torch.Tensor:
+        return self.pose_table[_index(ids)]
+
+    def goals(self, ids) -> torch.Tensor:
+        return self.goal_table[_index(ids)]
+
+
+def _index(ids) -> torch.Tensor:
+    if isinstance(ids, torch.Tensor):
+        return ids
+    return torch.from_numpy(np.ascontiguousarray(ids, dtype=np.int64))

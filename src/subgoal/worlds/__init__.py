@@ -1,0 +1,25 @@
+"""The worlds: layouts, the fast core, Gymnasium environments, oracle and pictures."""
+
+from subgoal.worlds.batched import BatchedWorld
+from subgoal.worlds.core import GOAL_MODES, N_ACTIONS, N_DIRS, World
+from subgoal.worlds.env import GoalDictView, GridEnv
+from subgoal.worlds.layout import Layout
+from subgoal.worlds.oracle import Oracle
+from subgoal.worlds.registry import WORLDS, make_env, register_all, resolve_layout, world_name
+
+__all__ = [
+    "BatchedWorld",
+    "GOAL_MODES",
+    "GoalDictView",
+    "GridEnv",
+    "Layout",
+    "N_ACTIONS",
+    "N_DIRS",
+    "Oracle",
+    "WORLDS",
+    "World",
+    "make_env",
+    "register_all",
+    "resolve_layout",
+    "world_name",
+]

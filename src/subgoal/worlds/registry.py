@@ -1,0 +1,119 @@
+"""World names: the catalogue, Gymnasium registration and name resolution.
+
+Every world has a short name (``FourRooms-15x15``), a Gymnasium id in the
+``subgoal`` namespace (``subgoal/FourRooms-15x15-v0``) and, for the worlds of
+the original Simple-MiniGrid package, its original id
+(``Simple-MiniGrid-FourRooms-15x15-v0``). A path to an ASCII map file is a
+world too.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Callable
+
+import gymnasium as gym
+
+from subgoal.worlds.layout import Layout, empty_map, four_rooms_map, rooms_map
+
+NAMESPACE = "subgoal"
+ORIGINAL_PREFIX = "Simple-MiniGrid-"
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """A named world.
+
+    Attributes:
+        name: Short name, e.g. ``FourRooms-15x15``.
+        make_map: Builds the ASCII map.
+        original: Whether the original Simple-MiniGrid package registered it.
+        note: What a user should know (e.g. a nominal size that differs).
+    """
+
+    name: str
+    make_map: Callable[[], str]
+    original: bool = False
+    note: str = ""
+
+    @property
+    def gym_id(self) -> str:
+        return f"{NAMESPACE}/{self.name}-v0"
+
+    @property
+    def original_id(self) -> str | None:
+        return f"{ORIGINAL_PREFIX}{self.name}-v0" if self.original else None
+
+    def layout(self) -> Layout:
+        return _layout(self.name)
+
+
+def _catalogue() -> dict[str, WorldSpec]:
+    specs: list[WorldSpec] = []
+    for n in (5, 10, 15, 20, 25):
+        specs.append(WorldSpec(f"Empty-{n}x{n}", lambda n=n: empty_map(n), original=True))
+    # The original registers "10x10" and "20x20" FourRooms with grid sizes 9 and 19
+    # (an odd size keeps the interior walls centred); we keep its names and its worlds.
+    for nominal, real in ((5, 5), (10, 9), (15, 15), (20, 19), (25, 25)):
+        note = f"really {real}x{real}, as in the original package" if nominal != real else ""
+        specs.append(
+            WorldSpec(f"FourRooms-{nominal}x{nominal}", lambda r=real: four_rooms_map(r), original=True, note=note)
+        )
+    for n in (31, 51):
+        specs.append(WorldSpec(f"FourRooms-{n}x{n}", lambda n=n: four_rooms_map(n), note="beyond the thesis"))
+    for n in (17, 23):
+        specs.append(WorldSpec(f"NineRooms-{n}x{n}", lambda n=n: rooms_map(n, 3), note="beyond the thesis"))
+    return {s.name: s for s in specs}
+
+
+WORLDS: dict[str, WorldSpec] = _catalogue()
+
+
+@lru_cache(maxsize=None)
+def _layout(name: str) -> Layout:
+    return Layout.from_ascii(WORLDS[name].make_map(), name=name)
+
+
+def world_name(name: str) -> str:
+    """The short name for a short name, a ``subgoal/`` id or an original id."""
+    short = name
+    if short.startswith(f"{NAMESPACE}/"):
+        short = short[len(NAMESPACE) + 1 :]
+    elif short.startswith(ORIGINAL_PREFIX):
+        short = short[len(ORIGINAL_PREFIX) :]
+    if short.endswith("-v0"):
+        short = short[:-3]
+    if short in WORLDS and (not name.startswith(ORIGINAL_PREFIX) or WORLDS[short].original):
+        return short
+    close = difflib.get_close_matches(short, list(WORLDS), n=3)
+    hint = f"; did you mean {', '.join(close)}?" if close else "; `subgoal envs` lists them"
+    raise ValueError(f"unknown world {name!r}{hint}")
+
+
+def resolve_layout(name: str) -> Layout:
+    """A layout from any world name, or from a path to an ASCII map file."""
+    if name.endswith(".txt") or Path(name).is_file():
+        return Layout.from_file(name)
+    return _layout(world_name(name))
+
+
+def make_env(world: str, **kwargs) -> gym.Env:
+    """The environment behind a registered id (Gymnasium's entry point)."""
+    from subgoal.worlds.env import GridEnv
+
+    return GridEnv(resolve_layout(world), **kwargs)
+
+
+def register_all() -> None:
+    """Register every world with Gymnasium, under our ids and the original ones."""
+    for spec in WORLDS.values():
+        if spec.gym_id not in gym.registry:
+            gym.register(spec.gym_id, entry_point=make_env, kwargs={"world": spec.name})
+        # The original package's environment had position goals (direction ignored).
+        if spec.original_id and spec.original_id not in gym.registry:
+            gym.register(
+                spec.original_id, entry_point=make_env, kwargs={"world": spec.name, "goal_mode": "position"}
+            )
