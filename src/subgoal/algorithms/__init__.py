@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 from subgoal.algorithms.base import Algorithm
 from subgoal.algorithms.flat import FlatConfig, FlatDDQN

@@ -132,9 +132,7 @@ def load_checkpoint(path: Path, identity: dict) -> tuple[int, dict]:
     stored = meta.get("identity", {})
     for key, value in identity.items():
         if stored.get(key) != value:
-            raise CheckpointError(
-                f"checkpoint {str(path)!r} belongs to {key}={stored.get(key)!r}, not {key}={value!r}"
-            )
+            raise CheckpointError(f"checkpoint {str(path)!r} belongs to {key}={stored.get(key)!r}, not {key}={value!r}")
     blobs = {}
     for fname in (_TENSORS, _ARRAYS):
         try:

@@ -46,9 +46,23 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def print_result(result: dict) -> None:
     keys = [
-        "algo", "env", "seed", "episodes_trained", "test_episodes", "success_rate", "mean_steps",
-        "mean_steps_success", "optimal_mean_steps", "steps_over_optimal", "subgoals_per_episode",
-        "low_success", "fail_timeout", "fail_proposals", "fail_stuck", "wall_seconds", "env_steps",
+        "algo",
+        "env",
+        "seed",
+        "episodes_trained",
+        "test_episodes",
+        "success_rate",
+        "mean_steps",
+        "mean_steps_success",
+        "optimal_mean_steps",
+        "steps_over_optimal",
+        "subgoals_per_episode",
+        "low_success",
+        "fail_timeout",
+        "fail_proposals",
+        "fail_stuck",
+        "wall_seconds",
+        "env_steps",
     ]
     width = max(len(k) for k in keys)
     for key in keys:

@@ -222,7 +222,9 @@ class Trainer:
             "episodes_trained": self.episode,
             "test_episodes": n,
             **metrics,
-            "success_last_500_eval": _last_eval_success(self.out / "metrics.csv", 500 // self.cfg.protocol.eval_episodes),
+            "success_last_500_eval": _last_eval_success(
+                self.out / "metrics.csv", 500 // self.cfg.protocol.eval_episodes
+            ),
             "wall_seconds": round(self.wall_seconds, 2),
             "test_wall_seconds": round(time.perf_counter() - tic, 2),
             "env_steps": self.env_steps,

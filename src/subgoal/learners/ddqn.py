@@ -101,9 +101,7 @@ class GoalDDQN:
         self.q_target = mlp(n_in, tuple(cfg.hidden), N_ACTIONS)
         self.q_target.load_state_dict(self.q.state_dict())
         self.q_target.requires_grad_(False)
-        self.optimizer = torch.optim.AdamW(
-            self.q.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True
-        )
+        self.optimizer = torch.optim.AdamW(self.q.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
         self.buffer = ReplayBuffer(cfg.buffer_size, TRANSITION_FIELDS)
         self._online = list(self.q.parameters())
         self._target = list(self.q_target.parameters())
@@ -151,18 +149,20 @@ class GoalDDQN:
         self.version += 1
         return UpdateStats(loss=float(torch.stack(losses).mean()), q_mean=float(torch.stack(qs).mean()))
 
-    def _gradient_step(self, batch: dict[str, np.ndarray]):
-        goal = batch["goal"]
-        x = self._inputs(batch["state"], goal)
-        x_next = self._inputs(batch["next_state"], goal)
-        action = torch.from_numpy(batch["action"].astype(np.int64))
-        reward = torch.from_numpy(batch["reward"])
+    @torch.no_grad()
+    def td_target(self, batch: dict[str, np.ndarray]) -> torch.Tensor:
+        """r + gamma * (1 - done) * Q_target(s', argmax_a Q_online(s', a)): Double DQN, the
+        online net picks the next action and the target net scores it."""
+        x_next = self._inputs(batch["next_state"], batch["goal"])
+        best = self.q(x_next).argmax(dim=1, keepdim=True)
+        next_q = self.q_target(x_next).gather(1, best).squeeze(1)
         not_done = torch.from_numpy(~batch["done"]).float()
-        with torch.no_grad():
-            # Double DQN: the online net picks the next action, the target net scores it.
-            best = self.q(x_next).argmax(dim=1, keepdim=True)
-            next_q = self.q_target(x_next).gather(1, best).squeeze(1)
-            target = reward + self.cfg.gamma * not_done * next_q
+        return torch.from_numpy(batch["reward"]) + self.cfg.gamma * not_done * next_q
+
+    def _gradient_step(self, batch: dict[str, np.ndarray]):
+        target = self.td_target(batch)
+        x = self._inputs(batch["state"], batch["goal"])
+        action = torch.from_numpy(batch["action"].astype(np.int64))
         q = self.q(x).gather(1, action.unsqueeze(1)).squeeze(1)
         loss = nn.functional.mse_loss(q, target)
         self.optimizer.zero_grad(set_to_none=True)

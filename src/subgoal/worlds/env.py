@@ -130,9 +130,7 @@ class GridEnv(gym.Env):
         """An RGB frame of the current pose, goal and subgoal stack (``self.subgoals``)."""
         if self._renderer is None:
             self._renderer = Renderer(self.world.layout.walls, self.tile_size)
-        return self._renderer.frame(
-            tuple(self.world.pose_xyd[self.pose]), tuple(self._goal_obs), self.subgoals
-        )
+        return self._renderer.frame(tuple(self.world.pose_xyd[self.pose]), tuple(self._goal_obs), self.subgoals)
 
     def _obs(self) -> dict[str, np.ndarray]:
         return {"state": self._pose_obs[self.pose].copy(), "goal": self._goal_obs.copy()}

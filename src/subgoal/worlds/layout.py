@@ -43,8 +43,7 @@ class Layout:
             shown = ", ".join(f"({x},{y})" for x, y in unreachable[:5])
             more = f" and {len(unreachable) - 5} more" if len(unreachable) > 5 else ""
             raise ValueError(
-                f"layout {self.name!r}: {len(unreachable)} free cells cannot be reached "
-                f"from the others: {shown}{more}"
+                f"layout {self.name!r}: {len(unreachable)} free cells cannot be reached from the others: {shown}{more}"
             )
 
     @property
@@ -71,15 +70,11 @@ class Layout:
             raise ValueError(f"layout {name!r}: the map is empty")
         widths = {len(row) for row in rows}
         if len(widths) != 1:
-            raise ValueError(
-                f"layout {name!r}: ragged rows (lengths {sorted(widths)}); every row needs the same width"
-            )
+            raise ValueError(f"layout {name!r}: ragged rows (lengths {sorted(widths)}); every row needs the same width")
         for y, row in enumerate(rows):
             bad = set(row) - {WALL, FREE}
             if bad:
-                raise ValueError(
-                    f"layout {name!r}: unknown character {sorted(bad)[0]!r} in row {y}; use '#' and '.'"
-                )
+                raise ValueError(f"layout {name!r}: unknown character {sorted(bad)[0]!r} in row {y}; use '#' and '.'")
         walls = np.array([[c == WALL for c in row] for row in rows], dtype=bool)
         return cls(name=name, walls=walls)
 

@@ -35,9 +35,7 @@ class Oracle:
         rows = np.repeat(np.arange(world.n_poses), N_ACTIONS)
         cols = world.next_pose.ravel()
         keep = rows != cols  # bumping a wall is a self-loop: never on a shortest path
-        self._graph = csr_matrix(
-            (np.ones(keep.sum()), (rows[keep], cols[keep])), shape=(world.n_poses, world.n_poses)
-        )
+        self._graph = csr_matrix((np.ones(keep.sum()), (rows[keep], cols[keep])), shape=(world.n_poses, world.n_poses))
         self._rows: dict[int, np.ndarray] = {}
 
     def pose_distances(self, starts) -> np.ndarray:

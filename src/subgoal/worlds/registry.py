@@ -10,10 +10,10 @@ world too.
 from __future__ import annotations
 
 import difflib
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
-from typing import Callable
 
 import gymnasium as gym
 
@@ -72,7 +72,7 @@ def _catalogue() -> dict[str, WorldSpec]:
 WORLDS: dict[str, WorldSpec] = _catalogue()
 
 
-@lru_cache(maxsize=None)
+@cache
 def _layout(name: str) -> Layout:
     return Layout.from_ascii(WORLDS[name].make_map(), name=name)
 
@@ -114,6 +114,4 @@ def register_all() -> None:
             gym.register(spec.gym_id, entry_point=make_env, kwargs={"world": spec.name})
         # The original package's environment had position goals (direction ignored).
         if spec.original_id and spec.original_id not in gym.registry:
-            gym.register(
-                spec.original_id, entry_point=make_env, kwargs={"world": spec.name, "goal_mode": "position"}
-            )
+            gym.register(spec.original_id, entry_point=make_env, kwargs={"world": spec.name, "goal_mode": "position"})

@@ -1,0 +1,264 @@
+"""The training harness: configuration, run directory, checkpoints, resume, CLI."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from subgoal.cli import main
+from subgoal.errors import CheckpointError, UsageError
+from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint
+from subgoal.experiments.config import parse_set
+from subgoal.experiments.setup import resolve_config
+from subgoal.experiments.trainer import Trainer
+
+FAST = [
+    "--set",
+    "protocol.eval_every=25",
+    "--set",
+    "protocol.eval_episodes=20",
+    "--set",
+    "protocol.test_episodes=50",
+    "--set",
+    "protocol.checkpoint_every=25",
+    "--quiet",
+]
+
+
+def metrics_without_wall(run: Path) -> list[dict]:
+    rows = list(csv.DictReader((run / "metrics.csv").open()))
+    for r in rows:
+        r.pop("wall_seconds")
+    return rows
+
+
+def train(tmp_path, name, algo="ddqn-her", env="Empty-5x5", episodes=100, seed=0, extra=()):
+    out = tmp_path / name
+    code = main(
+        [
+            "train",
+            "--algo",
+            algo,
+            "--env",
+            env,
+            "--episodes",
+            str(episodes),
+            "--seed",
+            str(seed),
+            "--out",
+            str(out),
+            *FAST,
+            *extra,
+        ]
+    )
+    assert code == 0
+    return out
+
+
+def test_config_resolution_order_and_saved_config(tmp_path):
+    extra = tmp_path / "extra.yaml"
+    extra.write_text("agent:\n  q:\n    lr: 0.001\n    hidden: [64, 64]\nprotocol:\n  episodes: 77\n")
+    cfg = resolve_config("ddqn-her", preset="thesis", files=[extra], overrides=parse_set(["agent.q.lr=0.002"]))
+    assert cfg.agent.q.hidden == (64, 64)  # file over preset
+    assert cfg.agent.q.lr == 0.002  # --set over file
+    assert cfg.agent.q.encoding == "raw"  # from the thesis preset
+    assert cfg.protocol.episodes == 77
+    ddqn = resolve_config("ddqn")
+    assert ddqn.agent.her.relabels == 0 and resolve_config("ddqn-her").agent.her.relabels == 1
+
+
+@pytest.mark.parametrize(
+    "sets,match",
+    [
+        (["agent.q.nope=1"], "unknown config key 'agent.q.nope'"),
+        (["agent.q.batch_size=0"], "batch_size must be positive"),
+        (["agent.epsilon.eps_max=2"], r"eps_max must lie in \[0, 1\]"),
+        (["agent.q.hidden=12"], "must be a list"),
+        (["protocol.eval_every=-5"], "eval_every must be positive"),
+    ],
+)
+def test_invalid_config_is_refused(sets, match):
+    with pytest.raises(UsageError, match=match):
+        resolve_config("ddqn", overrides=parse_set(sets))
+
+
+def test_same_seed_same_metrics_and_different_seed_differs(tmp_path):
+    a = train(tmp_path, "a", episodes=75)
+    b = train(tmp_path, "b", episodes=75)
+    c = train(tmp_path, "c", episodes=75, seed=1)
+    assert metrics_without_wall(a) == metrics_without_wall(b)
+    assert metrics_without_wall(a) != metrics_without_wall(c)
+    ta, tb = (json.loads((r / "test.json").read_text()) for r in (a, b))
+    for key in (
+        "algo",
+        "env",
+        "seed",
+        "episodes_trained",
+        "test_episodes",
+        "success_rate",
+        "mean_steps",
+        "mean_steps_success",
+        "optimal_mean_steps",
+        "steps_over_optimal",
+        "wall_seconds",
+        "env_steps",
+    ):
+        assert key in ta
+    assert {k: v for k, v in ta.items() if "wall" not in k} == {k: v for k, v in tb.items() if "wall" not in k}
+
+
+def test_checkpoint_round_trip_restores_the_agent(tmp_path):
+    run = train(tmp_path, "r", episodes=50)
+    t1 = Trainer.load(run)
+    t2 = Trainer.load(run)
+    assert t1.episode == 50
+    r1 = t1.final_test(episodes=100, write=False)
+    r2 = t2.final_test(episodes=100, write=False)
+    assert r1["success_rate"] == r2["success_rate"] and r1["mean_steps"] == r2["mean_steps"]
+    saved = json.loads((run / "test.json").read_text())
+    again = t1.final_test(write=False)  # the same protocol as the stored final test
+    assert again["success_rate"] == saved["success_rate"] and again["mean_steps"] == saved["mean_steps"]
+
+
+def test_resume_after_sigkill_matches_an_uninterrupted_run(tmp_path):
+    reference = train(tmp_path, "ref", episodes=150)
+    out = tmp_path / "killed"
+    cmd = [
+        sys.executable,
+        "-m",
+        "subgoal.cli",
+        "train",
+        "--algo",
+        "ddqn-her",
+        "--env",
+        "Empty-5x5",
+        "--episodes",
+        "150",
+        "--seed",
+        "0",
+        "--out",
+        str(out),
+        *FAST,
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        ckpt = latest_checkpoint(out / "checkpoints")
+        if ckpt is not None and ckpt.name >= "ep-0000050":
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (out / "test.json").exists(), "the run finished before it could be killed"
+    assert main(["train", "--resume", str(out), "--quiet"]) == 0
+    assert metrics_without_wall(out) == metrics_without_wall(reference)
+    ref, res = (json.loads((r / "test.json").read_text()) for r in (reference, out))
+    assert res["success_rate"] == ref["success_rate"] and res["mean_steps"] == ref["mean_steps"]
+
+
+def test_corrupt_and_foreign_checkpoints_are_refused(tmp_path):
+    run = train(tmp_path, "r", episodes=25)
+    ckpt = latest_checkpoint(run / "checkpoints")
+    cfg = Trainer.load(run).cfg
+    with pytest.raises(CheckpointError, match="belongs to algo='ddqn-her'"):
+        load_checkpoint(ckpt, {"algo": "ddqn", "env": cfg.env})
+    with pytest.raises(CheckpointError, match="belongs to env="):
+        load_checkpoint(ckpt, {"algo": "ddqn-her", "env": "FourRooms-15x15"})
+    blob = ckpt / "tensors.safetensors"
+    data = bytearray(blob.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    blob.write_bytes(bytes(data))
+    with pytest.raises(CheckpointError, match="checksum"):
+        load_checkpoint(ckpt, {"algo": "ddqn-her"})
+    (ckpt / "state.json").write_text("{not json")
+    with pytest.raises(CheckpointError, match="corrupt"):
+        load_checkpoint(ckpt, {"algo": "ddqn-her"})
+    (ckpt / "state.json").write_text(json.dumps({"format": "pickle"}))
+    with pytest.raises(CheckpointError, match="not a subgoal checkpoint"):
+        load_checkpoint(ckpt, {"algo": "ddqn-her"})
+
+
+def test_cli_bad_input_is_one_line_and_status_2(tmp_path, capsys):
+    cases = [
+        (["train", "--algo", "ddqn", "--env", "Nowhere-3x3", "--out", str(tmp_path / "x")], "unknown world"),
+        (["train", "--algo", "ddqn", "--set", "agent.q.bogus=1", "--out", str(tmp_path / "x")], "unknown config key"),
+        (
+            ["train", "--algo", "ddqn", "--set", "agent.epsilon.eps_min=-0.1", "--out", str(tmp_path / "x")],
+            "eps_min must lie",
+        ),
+        (["train", "--algo", "ddqn", "--preset", "fancy", "--out", str(tmp_path / "x")], "unknown preset"),
+        (["eval", str(tmp_path)], "not a run directory"),
+        (["oracle", "FourRooms-16x16"], "unknown world"),
+    ]
+    for argv, message in cases:
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert message in err and "\n" not in err and "Traceback" not in err
+    with pytest.raises(SystemExit) as exc:
+        main(["train", "--algo", "ppo"])
+    assert exc.value.code == 2
+
+
+def test_existing_run_is_protected(tmp_path, capsys):
+    run = train(tmp_path, "r", episodes=25)
+    before = (run / "metrics.csv").read_text()
+    assert main(["train", "--algo", "ddqn", "--env", "Empty-5x5", "--out", str(run), "--quiet"]) == 2
+    assert "already holds a run" in capsys.readouterr().err
+    assert (run / "metrics.csv").read_text() == before
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    assert main(["train", "--algo", "ddqn", "--out", str(tmp_path / "other"), "--quiet"]) == 2
+    assert (tmp_path / "other" / "notes.txt").read_text() == "mine"
+    assert (
+        main(
+            [
+                "train",
+                "--algo",
+                "ddqn",
+                "--env",
+                "Empty-5x5",
+                "--episodes",
+                "25",
+                "--out",
+                str(run),
+                "--overwrite",
+                *FAST,
+            ]
+        )
+        == 0
+    )
+    assert json.loads((run / "test.json").read_text())["algo"] == "ddqn"
+
+
+def test_cli_eval_plot_render_and_envs(tmp_path, capsys):
+    run_a = train(tmp_path, "a", episodes=50)
+    run_b = train(tmp_path, "b", episodes=50, seed=1)
+    capsys.readouterr()
+    assert main(["eval", str(run_a), "--episodes", "30", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["test_episodes"] == 30 and 0.0 <= result["success_rate"] <= 1.0
+    png = tmp_path / "curves.png"
+    assert main(["plot", str(run_a), str(run_b), "--out", str(png)]) == 0
+    assert png.stat().st_size > 10_000
+    assert main(["render", str(run_a), "--episodes", "2"]) == 0
+    assert len(list((run_a / "pictures").glob("episode-*.gif"))) == 2
+    assert main(["render", "FourRooms-15x15", "--out", str(tmp_path / "world.png")]) == 0
+    assert (tmp_path / "world.png").is_file() and (tmp_path / "world.gif").is_file()
+    assert main(["envs"]) == 0
+    assert "Simple-MiniGrid-FourRooms-15x15-v0" in capsys.readouterr().out
+
+
+def test_ddqn_her_learns_empty_5x5(tmp_path):
+    """A real learning run: fixed seed, 600 episodes, greedy test success >= 0.9."""
+    run = train(tmp_path, "learn", episodes=600, extra=["--set", "protocol.test_episodes=200"])
+    result = json.loads((run / "test.json").read_text())
+    assert result["success_rate"] >= 0.9
+    assert result["steps_over_optimal"] <= 1.2
