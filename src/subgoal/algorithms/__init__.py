@@ -8,6 +8,8 @@ from typing import Any
 
 from subgoal.algorithms.base import Algorithm
 from subgoal.algorithms.flat import FlatConfig, FlatDDQN
+from subgoal.algorithms.lrgp import LRGP, LRGPConfig
+from subgoal.algorithms.rcvl import RCVL, RCVLConfig
 from subgoal.learners.her import HERConfig
 from subgoal.worlds.core import World
 
@@ -39,6 +41,22 @@ _FLAT_ORIGINAL = {
     "agent.her.terminal_on_success": False,
 }
 
+# Hierarchies: the thesis protocol (Tables A.1-A.4 as written, 50k episodes), and the
+# original code's choices where they differ (original-code.md §2.0-2.3).
+_HIER_THESIS = {
+    "agent.low.hidden": [128, 128, 128, 128],
+    "agent.low.encoding": "raw",
+    "agent.high.encoding": "raw",
+    "protocol.episodes": 50_000,
+}
+_HIER_ORIGINAL = {
+    "agent.low.hidden": [256, 256],
+    "agent.low.encoding": "raw",
+    "agent.high.encoding": "raw",
+    "agent.her.terminal_on_success": False,
+    "agent.mc_variant": "original",
+}
+
 ALGORITHMS: dict[str, AlgorithmEntry] = {
     "ddqn": AlgorithmEntry(
         FlatDDQN,
@@ -51,6 +69,22 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
         FlatConfig,
         {"default": {}, "thesis": _FLAT_THESIS, "original": _FLAT_ORIGINAL},
         "flat goal-conditioned Double DQN with hindsight relabelling",
+    ),
+    "lrgp": AlgorithmEntry(
+        LRGP,
+        LRGPConfig,
+        {"default": {}, "thesis": _HIER_THESIS, "original": _HIER_ORIGINAL, "pose": {"agent.goal_mode": "pose"}},
+        "LRGP: SAC proposes subgoals onto a goal stack, DDQN walks them (2-D goals by default)",
+    ),
+    "rcvl": AlgorithmEntry(
+        RCVL,
+        RCVLConfig,
+        {
+            "default": {},
+            "thesis": _HIER_THESIS,
+            "original": {**_HIER_ORIGINAL, "agent.candidate_q": "q1", "agent.exclude_current_cell": False},
+        },
+        "RCVL: subgoals chosen by value from a learned vicinity memory",
     ),
 }
 

@@ -61,6 +61,7 @@ class Trace:
     poses: list[int]
     stacks: list[list[int]]
     success: bool
+    solution: list[int] | None = None  # hierarchies: the high-level states (start, end of every low run)
 
 
 class Algorithm(ABC):
@@ -97,6 +98,10 @@ class Algorithm(ABC):
     def exploration(self, episode: int) -> float:
         """The exploration rate of an episode, for the logs."""
         return float("nan")
+
+    def prepare(self) -> int:
+        """Work before the first episode (RCVL's preliminary acquisition); returns env steps used."""
+        return 0
 
     def diagnostics(self) -> dict[str, float]:
         """Algorithm-specific numbers for the logs (buffer sizes, losses, ...)."""

@@ -30,6 +30,8 @@ class ProtocolConfig:
         eval_episodes: Greedy episodes per evaluation.
         test_episodes: Episodes of the final test.
         checkpoint_every: Episodes between checkpoints (a multiple of ``eval_every``).
+        test_at: Episodes at which to run an extra full test, written to ``test-ep{N}.json``
+            (one 50k run then gives the thesis's 25k and 50k figures).
         max_episode_steps: The world's step limit; null keeps 4 * (width + height), 120 at 15x15.
         torch_threads: Torch intra-op threads. 1 is fastest for these small networks on this machine
             (benchmarks/train_speed.py).
@@ -40,6 +42,7 @@ class ProtocolConfig:
     eval_episodes: int = 50
     test_episodes: int = 1000
     checkpoint_every: int = 50
+    test_at: tuple[int, ...] = ()
     max_episode_steps: int | None = None
     torch_threads: int = 1
 
@@ -52,6 +55,8 @@ class ProtocolConfig:
                 f"protocol.checkpoint_every ({self.checkpoint_every}) must be a multiple of "
                 f"protocol.eval_every ({self.eval_every})"
             )
+        if any(e <= 0 or e % self.eval_every for e in self.test_at):
+            raise ValueError(f"protocol.test_at must hold positive multiples of eval_every, got {list(self.test_at)}")
         if self.max_episode_steps is not None and self.max_episode_steps <= 0:
             raise ValueError(f"protocol.max_episode_steps must be positive, got {self.max_episode_steps}")
 

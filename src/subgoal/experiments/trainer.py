@@ -160,6 +160,8 @@ class Trainer:
         bar = _progress(p.episodes, self.episode, self.cfg, self.quiet)
         try:
             tic = time.perf_counter()
+            if self.episode == 0:
+                self.env_steps += self.algo.prepare()
             while self.episode < p.episodes:
                 stats = self.algo.train_episode(self.episode)
                 self.episode += 1
@@ -173,6 +175,8 @@ class Trainer:
                     tic = time.perf_counter()
                     row = self._evaluate_and_log(writer)
                     bar.set_postfix(success=f"{row['success_rate']:.2f}", refresh=False)
+                    if self.episode in p.test_at and self.episode != p.episodes:
+                        atomic_write_json(self.out / f"test-ep{self.episode}.json", self.final_test(write=False))
                     if self.episode % p.checkpoint_every == 0 or self.episode == p.episodes:
                         self._checkpoint()
                     self.wall_seconds += time.perf_counter() - tic

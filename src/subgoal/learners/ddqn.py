@@ -24,9 +24,9 @@ class DDQNConfig:
 
     Attributes:
         hidden: Hidden layer widths. Table A.3: (128,)*4; the original code (256, 256).
-        encoding: ``"onehot"`` (scaled x, y and one-hot direction) or ``"raw"``
-            (the original's unscaled integers). Default chosen by measurement,
-            see docs/results.md.
+        encoding: ``"raw"`` (the original's unscaled integers) or ``"onehot"`` (scaled
+            x, y and one-hot direction). Raw is the default by measurement: on Empty
+            15x15 it gave shorter paths (benchmarks/ddqn_variants.py, docs/results.md).
         lr: AdamW learning rate (Table A.3: 3e-4).
         weight_decay: AdamW weight decay (torch default 0.01, "AdamW (default)").
         gamma: Discount (Table A.3: 1).
@@ -37,7 +37,7 @@ class DDQNConfig:
     """
 
     hidden: tuple[int, ...] = (128, 128, 128, 128)
-    encoding: EncodingName = "onehot"
+    encoding: EncodingName = "raw"
     lr: float = 3e-4
     weight_decay: float = 0.01
     gamma: float = 1.0
@@ -106,6 +106,10 @@ class GoalDDQN:
         self._online = list(self.q.parameters())
         self._target = list(self.q_target.parameters())
         self.version = 0  # bumped by every update; greedy caches key on it
+        self._numpy_version = -1
+        self._numpy_layers: list[tuple[np.ndarray, np.ndarray]] = []
+        self._pose_np = self.encoder.pose_table.numpy()
+        self._goal_np = self.encoder.goal_table.numpy()
         self.gradient_steps = 0
 
     # --- acting -------------------------------------------------------------------
@@ -131,6 +135,25 @@ class GoalDDQN:
         """
         poses = np.arange(self.world.n_poses)
         return self.greedy(poses, np.full(self.world.n_poses, goal)).tolist()
+
+    def act(self, pose: int, goal: int) -> int:
+        """Greedy action for one (pose, goal), without torch overhead.
+
+        A numpy copy of the weights, refreshed whenever they changed, evaluates
+        one sample in a few microseconds; the hierarchies call this every step.
+        """
+        if self._numpy_version != self.version:
+            self._numpy_layers = [
+                (m.weight.detach().numpy().T.copy(), m.bias.detach().numpy().copy())
+                for m in self.q
+                if isinstance(m, nn.Linear)
+            ]
+            self._numpy_version = self.version
+        h = np.concatenate([self._pose_np[pose], self._goal_np[goal]])
+        *hidden, (w_out, b_out) = self._numpy_layers
+        for w, b in hidden:
+            h = np.maximum(h @ w + b, 0.0)
+        return int(np.argmax(h @ w_out + b_out))
 
     # --- learning -------------------------------------------------------------------
     def store(self, state, action, reward, next_state, goal, done) -> None:

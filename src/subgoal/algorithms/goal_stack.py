@@ -1,0 +1,302 @@
+"""The two-level goal-stack hierarchy shared by LRGP and RCVL (thesis Algorithm 4).
+
+One episode, top to bottom (line numbers of Algorithm 4):
+
+    s <- start; solution <- [s]; goal_stack <- [g]                           (4-7)
+    loop:
+        target <- goal_stack[-1]                                            (9)
+        if not (is_reachable(s, target) or explore with prob. epsilon):      (10-11)
+            if more than H_h proposals: fail ("proposals")                  (12-13)
+            subgoal <- propose(s, target)                                   (15, Alg. 6 / LRGP)
+            illegal (on the cell of s or target, or not allowed)? store a
+                penalty of -H_h; else push it                               (16-17)
+        else:
+            low run from s towards target (H_l budget)                      (19-29)
+            solution.append(s); is_reachable gets the run's pairs           (30)
+            pop every stack entry the run's end achieves                    (25-26)
+            stack empty: success; world time-out: fail                      (31-33)
+    after the episode: vicinity update (RCVL), Monte-Carlo tuples of the
+    chain, hindsight relabelling of all low transitions, updates           (36-38)
+
+Subclasses define ``propose`` and may extend ``end_of_episode``.
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from subgoal.algorithms.base import PROPOSALS, STUCK, SUCCESS, TIMEOUT, Algorithm, EpisodeStats, TestResults, Trace
+from subgoal.hierarchy.low_run import HORIZON_UNITS, HorizonUnit, run_low
+from subgoal.hierarchy.reachability import ReachabilityIndex
+from subgoal.hierarchy.relabel import MC_VARIANTS, mc_tuples
+from subgoal.learners.ddqn import DDQNConfig, GoalDDQN, UpdateStats
+from subgoal.learners.her import HERConfig, future_relabel
+from subgoal.learners.sac import GoalSAC, SACConfig
+from subgoal.learners.schedules import EpsilonConfig
+from subgoal.worlds.core import N_DIRS, World
+
+
+@dataclass
+class HierarchyConfig:
+    """What every goal-stack hierarchy shares. Defaults: thesis Tables A.1-A.4 unless noted.
+
+    Attributes:
+        low: The low-level DDQN (Table A.3).
+        high: The high-level SAC (Table A.4).
+        epsilon: Exploration of low actions and of the reachability test (Table A.3).
+        her: Low-level hindsight relabelling over the whole episode (k = 1 'future').
+        low_horizon: H_l (Table A.2: 4).
+        low_horizon_unit: ``"forward"`` (H_l forward moves, 2 H_l actions: the original code's
+            meaning, our default) or ``"steps"`` (H_l primitive actions, the thesis's wording).
+        high_horizon: H_h, the most proposals per episode and the penalty (Table A.2: 15).
+        mc_variant: ``"thesis"`` (§4.3.3's worked example) or ``"original"`` (no tuples for goals
+            one run away).
+        low_learning: Whether the low level learns during training (thesis §5.2.2: always).
+        goal_mode: ``"pose"`` (3-D goals, the thesis) or ``"position"`` (the original LRGP).
+    """
+
+    low: DDQNConfig = field(default_factory=lambda: DDQNConfig(hidden=(256, 256)))
+    high: SACConfig = field(default_factory=SACConfig)
+    epsilon: EpsilonConfig = field(default_factory=EpsilonConfig)
+    her: HERConfig = field(default_factory=HERConfig)
+    low_horizon: int = 4
+    low_horizon_unit: HorizonUnit = "forward"
+    high_horizon: int = 15
+    mc_variant: str = "thesis"
+    low_learning: bool = True
+    goal_mode: str = "pose"
+
+    def validate(self) -> None:
+        self.low.validate("low.")
+        self.high.validate("high.")
+        self.epsilon.validate()
+        self.her.validate()
+        if self.low_horizon <= 0 or self.high_horizon <= 0:
+            raise ValueError(
+                f"low_horizon and high_horizon must be positive, got {self.low_horizon}, {self.high_horizon}"
+            )
+        if self.low_horizon_unit not in HORIZON_UNITS:
+            raise ValueError(f"low_horizon_unit must be one of {', '.join(HORIZON_UNITS)}")
+        if self.mc_variant not in MC_VARIANTS:
+            raise ValueError(f"mc_variant must be one of {', '.join(MC_VARIANTS)}, got {self.mc_variant!r}")
+
+
+@dataclass
+class EpisodeRecord:
+    """What one hierarchical episode did, for learning and for the logs."""
+
+    success: bool
+    failure: str
+    steps: int
+    proposals: int
+    low_runs: int
+    low_successes: int
+    solution: list[int]  # start, then the end of every low run (Alg. 4 l. 30)
+    chain: list[int]  # start, then the end of every low run that moved: the high-level steps
+    low_states: list[int]
+    low_actions: list[int]
+    low_next: list[int]
+    low_goals: list[int]
+    penalties: list[tuple[int, int, int]]  # (state, subgoal, target) of illegal proposals
+    frames: list[tuple[int, list[int]]] | None = None
+
+
+class GoalStackHierarchy(Algorithm):
+    """High-level SAC proposing subgoals onto a goal stack; goal-conditioned DDQN walking them."""
+
+    hierarchical = True
+
+    def __init__(self, world: World, cfg: HierarchyConfig, seed: int):
+        super().__init__(world, cfg, seed)
+        self.low = GoalDDQN(world, cfg.low, self.rngs["replay"])
+        self.high = GoalSAC(world, cfg.high, self.rngs["high"])
+        self.reachable = ReachabilityIndex(world)
+        self._goal_of = world.goal_of_pose(np.arange(world.n_poses)).tolist()
+
+    # --- the subclass's part ---------------------------------------------------------------
+    @abstractmethod
+    def propose(self, state: int, target: int, final_goal: int, train: bool, memo: dict) -> tuple[int, int]:
+        """``(subgoal id or -1 on a wall, grid action id)`` for ``target`` from ``state``.
+
+        ``memo`` lives for one episode (e.g. LRGP's noisy re-proposal)."""
+
+    def is_legal(self, state: int, subgoal: int, target: int, explore: bool) -> bool:
+        """Thesis §4.3.3: a proposal on the cell of the current state or target is worthless.
+
+        ``explore`` is an epsilon draw for subclasses whose legality can be explored past."""
+        return subgoal >= 0 and self._cell(subgoal) not in (self._cell(target), state // N_DIRS)
+
+    def _cell(self, goal: int) -> int:
+        return int(self.world.goal_cell(goal))
+
+    def high_rewards(self, tuples: dict[str, np.ndarray]) -> np.ndarray:
+        """The high-level targets of Monte-Carlo tuples: the observed returns."""
+        return tuples["reward"]
+
+    def end_of_episode(self, record: EpisodeRecord) -> None:
+        """Algorithm 4 l. 36-37: relabel the episode into the replay buffers."""
+        cfg = self.cfg
+        g_of = self.world.goal_of_pose
+        tuples = mc_tuples(record.chain, cfg.mc_variant)
+        if tuples is not None:
+            rewards = self.high_rewards(tuples)
+            self.high.store(
+                tuples["state"],
+                self.high.grid_ids(g_of(tuples["action"])),
+                rewards,
+                tuples["next_state"],
+                g_of(tuples["goal"]),
+                tuples["done"],
+            )
+        if record.penalties:
+            s, a, t = (np.array(x, dtype=np.int64) for x in zip(*record.penalties))
+            self.high.store(s, a, np.full(len(s), -float(cfg.high_horizon), np.float32), s, t, np.ones(len(s), bool))
+        self.store_low(record.low_states, record.low_actions, record.low_next, record.low_goals)
+
+    def store_low(self, states, actions, nexts, goals) -> None:
+        """Low transitions of one episode (or acquisition sample) and their hindsight copies."""
+        if not states:
+            return
+        states, nexts = np.asarray(states, np.int32), np.asarray(nexts, np.int32)
+        actions, goals = np.asarray(actions, np.int8), np.asarray(goals, np.int32)
+        next_goal = self.world.goal_of_pose(nexts.astype(np.int64))
+        done = next_goal == goals
+        self.low.store(states, actions, done - 1.0, nexts, goals, done)
+        her = future_relabel(next_goal, done, self.cfg.her, self.rngs["explore"])
+        if her is not None:
+            i = her["index"]
+            self.low.store(states[i], actions[i], her["reward"], nexts[i], her["goal"], her["done"])
+
+    # --- Algorithm 4 ---------------------------------------------------------------------------
+    def run_episode(self, start: int, goal: int, eps: float, train: bool, record_frames: bool = False):
+        cfg, world = self.cfg, self.world
+        rng = self.rngs["explore"] if train else None
+        s = start
+        solution, chain = [s], [s]  # l. 6
+        stack = [goal]  # l. 7
+        proposals = steps = low_runs = low_successes = 0
+        low_states, low_actions, low_next, low_goals, penalties = [], [], [], [], []
+        frames = [(s, [])] if record_frames else None
+        memo: dict = {}
+        failure = SUCCESS
+        while True:
+            target = stack[-1]  # l. 9
+            explore = train and rng.random() < eps
+            if not (self.reachable.contains(s, target) or explore):  # l. 10-11
+                proposals += 1
+                if proposals > cfg.high_horizon:  # l. 12-13
+                    failure = PROPOSALS
+                    break
+                subgoal, action = self.propose(s, target, goal, train, memo)  # l. 15
+                if train and not self.is_legal(s, subgoal, target, rng.random() < eps):
+                    penalties.append((s, action, target))
+                elif subgoal >= 0:
+                    stack.append(subgoal)  # l. 16-17
+                continue
+            # l. 19-29: the low level walks towards the target
+            step_frames = [] if record_frames else None
+            run = run_low(
+                world,
+                self.low,
+                s,
+                target,
+                cfg.low_horizon,
+                cfg.low_horizon_unit,
+                world.max_steps - steps,
+                eps if train else 0.0,
+                rng,
+                self._goal_of,
+                step_frames,
+            )
+            low_runs += 1
+            low_successes += run.achieved
+            steps += len(run.actions)
+            low_states += run.poses[:-1]
+            low_actions += run.actions
+            low_next += run.poses[1:]
+            low_goals += [target] * len(run.actions)
+            if train:
+                self.reachable.add_run(run.poses)
+            end = run.poses[-1]
+            solution.append(end)  # l. 30
+            if end != s:
+                chain.append(end)
+            elif not train:
+                failure = STUCK
+            while stack and self._goal_of[end] == stack[-1]:  # l. 25-26
+                stack.pop()
+            if frames is not None:
+                frames += [(p, list(stack)) for p in step_frames]
+            s = end
+            if not stack:  # l. 31-33
+                break
+            if failure == STUCK:
+                break
+            if steps >= world.max_steps:
+                failure = TIMEOUT
+                break
+        return EpisodeRecord(
+            success=not stack,
+            failure=SUCCESS if not stack else failure,
+            steps=steps,
+            proposals=proposals,
+            low_runs=low_runs,
+            low_successes=low_successes,
+            solution=solution,
+            chain=chain,
+            low_states=low_states,
+            low_actions=low_actions,
+            low_next=low_next,
+            low_goals=low_goals,
+            penalties=penalties,
+            frames=frames,
+        )
+
+    def train_episode(self, episode: int) -> EpisodeStats:
+        start, goal = self.world.sample_start_goal(self.rngs["episodes"])
+        record = self.run_episode(start, goal, self.cfg.epsilon(episode), train=True)
+        self.end_of_episode(record)
+        high_loss = self.high.update()  # l. 38
+        low = self.low.update() if self.cfg.low_learning else UpdateStats()
+        return EpisodeStats(
+            success=record.success,
+            steps=record.steps,
+            extra={"loss": low.loss, "high_loss": high_loss, "subgoals": record.proposals},
+        )
+
+    def exploration(self, episode: int) -> float:
+        return self.cfg.epsilon(episode)
+
+    def test(self, starts: np.ndarray, goals: np.ndarray) -> TestResults:
+        records = [self.run_episode(int(s), int(g), 0.0, train=False) for s, g in zip(starts, goals)]
+        return TestResults(
+            steps=np.array([r.steps for r in records]),
+            success=np.array([r.success for r in records]),
+            failure=np.array([r.failure for r in records]),
+            subgoals=np.array([min(r.proposals, self.cfg.high_horizon) for r in records]),
+            low_runs=sum(r.low_runs for r in records),
+            low_successes=sum(r.low_successes for r in records),
+        )
+
+    def trace(self, start: int, goal: int) -> Trace:
+        record = self.run_episode(start, goal, 0.0, train=False, record_frames=True)
+        poses = [p for p, _ in record.frames]
+        stacks = [st for _, st in record.frames]
+        return Trace(goal=goal, poses=poses, stacks=stacks, success=record.success, solution=record.solution)
+
+    def diagnostics(self) -> dict[str, float]:
+        return {
+            "low_replay": float(len(self.low.buffer)),
+            "high_replay": float(len(self.high.buffer)),
+        }
+
+    def learner_state(self) -> dict:
+        return {"low": self.low.state_dict(), "high": self.high.state_dict(), "reachable": self.reachable.state_dict()}
+
+    def load_learner_state(self, state: dict) -> None:
+        self.low.load_state_dict(state["low"])
+        self.high.load_state_dict(state["high"])
+        self.reachable.load_state_dict(state["reachable"])

@@ -1,0 +1,166 @@
+"""RCVL, Reverse Curriculum Vicinity Learning (thesis §4.5, Algorithms 4-7).
+
+The goal-stack hierarchy of ``goal_stack.py`` (Algorithm 4) with:
+
+- a vicinity memory: after every episode the high-level states join the
+  vicinity of the cells reached from them (Algorithm 5, ``VicinityMemory``);
+- subgoal choice by value (Algorithm 6): every state in the current target's
+  vicinity is scored by the high-level Q(s, candidate, target) in one batched
+  evaluation and the best is proposed; the SAC actor answers only when the
+  vicinity is empty (sampled in training, deterministic at test);
+- optional preliminary vicinity acquisition before training (Algorithm 7);
+- optional value-estimation targets for the high level (§4.5.4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from subgoal.algorithms.goal_stack import EpisodeRecord, GoalStackHierarchy, HierarchyConfig
+from subgoal.hierarchy.low_run import run_low
+from subgoal.hierarchy.vicinity import VicinityMemory
+from subgoal.worlds.core import N_DIRS, World
+
+CandidateQ = Literal["min", "q1", "mean"]
+
+
+@dataclass
+class PreliminaryConfig:
+    """Preliminary vicinity acquisition (Algorithm 7; Table A.2, §5.2.2-5.3.3).
+
+    Attributes:
+        samples: Episodes of acquisition before training (Table A.2: 0).
+        repetitions: Low runs per sample (Table A.2: 5).
+        flat: Keep the goal for every repetition ("flat") instead of turning back to the
+            previous run's start ("round", back and forth; Table A.2: round).
+        low_learning: Whether the low level learns during acquisition (§5.2.2: yes).
+        low_updates: Low gradient steps per sample (the original: 3).
+    """
+
+    samples: int = 0
+    repetitions: int = 5
+    flat: bool = False
+    low_learning: bool = True
+    low_updates: int = 3
+
+    def validate(self) -> None:
+        if self.samples < 0 or self.repetitions <= 0 or self.low_updates < 0:
+            raise ValueError("preliminary.samples and low_updates must be >= 0, repetitions > 0")
+
+
+@dataclass
+class RCVLConfig(HierarchyConfig):
+    """RCVL. Defaults: thesis Table A.2 unless noted.
+
+    Attributes:
+        radius: Vicinity radius in low runs (Table A.2: 1).
+        symmetric: Symmetric vicinity collection (Table A.2: no).
+        candidate_q: Which critic scores candidates: ``"min"`` of the twins (ours), ``"q1"``
+            (a single critic, as the original).
+        exclude_current_cell: Leave candidates on the current state's cell out of the argmax
+            (they would be penalised); the original proposed them and was penalised again
+            and again until exploration broke the loop.
+        value_estimation: §4.5.4's variant: a tuple's target is Q(s, a, g) where the critic
+            rates the detour above V(s, g), else the Monte-Carlo return.
+        preliminary: Algorithm 7.
+    """
+
+    radius: int = 1
+    symmetric: bool = False
+    candidate_q: CandidateQ = "min"
+    exclude_current_cell: bool = True
+    value_estimation: bool = False
+    preliminary: PreliminaryConfig = field(default_factory=PreliminaryConfig)
+
+    def validate(self) -> None:
+        super().validate()
+        self.preliminary.validate()
+        if self.radius <= 0:
+            raise ValueError(f"radius must be positive, got {self.radius}")
+        if self.goal_mode != "pose":
+            raise ValueError("RCVL proposes 3-D states: goal_mode must be 'pose'")
+
+
+class RCVL(GoalStackHierarchy):
+    name = "rcvl"
+
+    def __init__(self, world: World, cfg: RCVLConfig, seed: int):
+        super().__init__(world, cfg, seed)
+        self.vicinity = VicinityMemory(world)
+
+    # Algorithm 6 -----------------------------------------------------------------------
+    def propose(self, state, target, final_goal, train, memo):
+        candidates = self.vicinity.candidates(self._cell(target))
+        if self.cfg.exclude_current_cell and len(candidates):
+            candidates = candidates[candidates // N_DIRS != state // N_DIRS]
+        if len(candidates) == 0:  # an unknown vicinity: ask the actor
+            return self.high.propose(state, target, deterministic=not train)
+        n = len(candidates)
+        q = self.high.q_values(np.full(n, state), candidates, np.full(n, target), self.cfg.candidate_q)
+        best = int(candidates[int(np.argmax(q))])  # ties: the lowest pose id
+        return best, int(self.high.grid_ids([best])[0])
+
+    # Algorithm 4 l. 36 and §4.5.4 -------------------------------------------------------
+    def end_of_episode(self, record: EpisodeRecord) -> None:
+        self.vicinity.add_solution(record.solution, self.cfg.radius, self.cfg.symmetric)
+        super().end_of_episode(record)
+
+    def high_rewards(self, tuples):
+        if not self.cfg.value_estimation:
+            return tuples["reward"]
+        q = self.high.q_values(tuples["state"], tuples["action"], tuples["goal"], self.cfg.candidate_q)
+        v = self.high.state_value(tuples["state"], tuples["goal"])
+        return np.where(v < q, q, tuples["reward"]).astype(np.float32)
+
+    # Algorithm 7 ---------------------------------------------------------------------------
+    def prepare(self) -> int:
+        """Preliminary vicinity acquisition; returns the environment steps it took."""
+        p, cfg, world = self.cfg.preliminary, self.cfg, self.world
+        rng = self.rngs["explore"]
+        env_steps = 0
+        for i in range(p.samples):
+            eps = cfg.epsilon(i)
+            s, g = world.sample_start_goal(self.rngs["episodes"])
+            solution = [s]
+            states, actions, nexts, goals = [], [], [], []
+            for _ in range(p.repetitions):
+                run = run_low(
+                    world,
+                    self.low,
+                    s,
+                    g,
+                    cfg.low_horizon,
+                    cfg.low_horizon_unit,
+                    world.max_steps,
+                    eps,
+                    rng,
+                    self._goal_of,
+                )
+                self.reachable.add_run(run.poses)
+                states += run.poses[:-1]
+                actions += run.actions
+                nexts += run.poses[1:]
+                goals += [g] * len(run.actions)
+                env_steps += len(run.actions)
+                if not p.flat:
+                    g = s  # back and forth: the next run heads to where this one started
+                s = run.poses[-1]
+                solution.append(s)
+            self.vicinity.add_solution(solution, cfg.radius, cfg.symmetric)
+            self.store_low(states, actions, nexts, goals)
+            if p.low_learning:
+                self.low.update(p.low_updates)
+        return env_steps
+
+    def diagnostics(self):
+        return {**super().diagnostics(), "vicinity_mean_size": self.vicinity.mean_size()}
+
+    def learner_state(self):
+        return {**super().learner_state(), "vicinity": self.vicinity.state_dict()}
+
+    def load_learner_state(self, state):
+        super().load_learner_state(state)
+        self.vicinity.load_state_dict(state["vicinity"])
