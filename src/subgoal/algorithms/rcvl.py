@@ -22,6 +22,7 @@ import numpy as np
 from subgoal.algorithms.goal_stack import EpisodeRecord, GoalStackHierarchy, HierarchyConfig
 from subgoal.hierarchy.low_run import run_low
 from subgoal.hierarchy.vicinity import VicinityMemory
+from subgoal.learners.sac import SACConfig
 from subgoal.worlds.core import N_DIRS, World
 
 CandidateQ = Literal["min", "q1", "mean"]
@@ -66,7 +67,12 @@ class RCVLConfig(HierarchyConfig):
         value_estimation: §4.5.4's variant: a tuple's target is Q(s, a, g) where the critic
             rates the detour above V(s, g), else the Monte-Carlo return.
         preliminary: Algorithm 7.
+        high: As Table A.4, but the actor and value networks take one gradient step per
+            episode instead of five (``policy_every=5``): RCVL consults the actor only for an
+            empty vicinity, and those steps were 60% of the training time (docs/fidelity.md).
     """
+
+    high: SACConfig = field(default_factory=lambda: SACConfig(policy_every=5))
 
     radius: int = 1
     symmetric: bool = False

@@ -38,7 +38,10 @@ class SACConfig:
         tau: Soft update of the target value network (0.005).
         buffer_size: Replay capacity (1e6).
         batch_size: Minibatch (256).
-        updates_per_episode: Gradient steps after every episode (5).
+        updates_per_episode: Critic gradient steps after every episode (5).
+        policy_every: Actor and value gradient steps happen on every ``policy_every``-th critic
+            step (1: every step, SAC as the thesis). RCVL uses the actor only when a vicinity is
+            empty, so it may update it less often; see docs/fidelity.md.
     """
 
     hidden: tuple[int, ...] = (128, 128, 128, 128)
@@ -51,6 +54,7 @@ class SACConfig:
     buffer_size: int = 1_000_000
     batch_size: int = 256
     updates_per_episode: int = 5
+    policy_every: int = 1
 
     def validate(self, prefix: str = "high.") -> None:
         if not self.hidden or any(int(h) <= 0 for h in self.hidden):
@@ -64,8 +68,8 @@ class SACConfig:
             raise ValueError(f"{prefix}alpha must be >= 0, got {self.alpha}")
         if not 0.0 <= self.gamma <= 1.0 or not 0.0 < self.tau <= 1.0:
             raise ValueError(f"{prefix}gamma must lie in [0, 1] and tau in (0, 1]")
-        if self.updates_per_episode < 0:
-            raise ValueError(f"{prefix}updates_per_episode must be >= 0")
+        if self.updates_per_episode < 0 or self.policy_every <= 0:
+            raise ValueError(f"{prefix}updates_per_episode must be >= 0 and policy_every > 0")
 
 
 HIGH_FIELDS = {
@@ -201,10 +205,13 @@ class GoalSAC:
         n_steps = self.cfg.updates_per_episode if n_steps is None else n_steps
         if len(self.buffer) == 0 or n_steps == 0:
             return float("nan")
-        losses = [self._gradient_step(self.buffer.sample(self.rng, self.cfg.batch_size)) for _ in range(n_steps)]
+        losses = []
+        for _ in range(n_steps):
+            policy = self.gradient_steps % self.cfg.policy_every == 0
+            losses.append(self._gradient_step(self.buffer.sample(self.rng, self.cfg.batch_size), policy))
         return float(torch.stack(losses).mean())
 
-    def _gradient_step(self, batch: dict[str, np.ndarray]) -> torch.Tensor:
+    def _gradient_step(self, batch: dict[str, np.ndarray], update_policy: bool = True) -> torch.Tensor:
         cfg = self.cfg
         sg = self._sg(batch["state"], batch["goal"])
         action = self.action_table[torch.from_numpy(batch["action"].astype(np.int64))]
@@ -225,7 +232,15 @@ class GoalSAC:
         q_loss.backward()
         self.optimizers["q1"].step()
         self.optimizers["q2"].step()
+        if update_policy:
+            self._policy_step(sg)
+        self.gradient_steps += 1
+        return q_loss.detach()
 
+    def _policy_step(self, sg: torch.Tensor) -> None:
+        cfg = self.cfg
+        self.q1.requires_grad_(False)  # the actor's loss needs no critic weight gradients
+        self.q2.requires_grad_(False)
         a, log_prob = self.actor(sg)
         sa_pi = torch.cat([sg, (a + 1) / 2], 1)  # the box point, scaled to [0, 1]
         q_pi = torch.minimum(self.q1(sa_pi), self.q2(sa_pi)).squeeze(1)
@@ -238,12 +253,12 @@ class GoalSAC:
 
         actor_loss = (cfg.alpha * log_prob - q_pi).mean()
         self.optimizers["actor"].zero_grad(set_to_none=True)
-        actor_loss.backward()  # also reaches the critics' grads; they are zeroed before their next step
+        actor_loss.backward()
         self.optimizers["actor"].step()
+        self.q1.requires_grad_(True)
+        self.q2.requires_grad_(True)
         with torch.no_grad():
             torch._foreach_lerp_(self._vt_params, self._v_params, cfg.tau)
-        self.gradient_steps += 1
-        return q_loss.detach()
 
     # --- checkpointing ------------------------------------------------------------------
     def state_dict(self) -> dict:

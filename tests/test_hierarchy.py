@@ -1,0 +1,189 @@
+"""Hierarchy machinery: Monte-Carlo relabelling, reachability, vicinity, low runs,
+the goal stack, RCVL's subgoal choice and preliminary acquisition."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from subgoal.algorithms.rcvl import RCVL, PreliminaryConfig, RCVLConfig
+from subgoal.learners.schedules import EpsilonConfig
+from subgoal.hierarchy.low_run import run_low
+from subgoal.hierarchy.reachability import ReachabilityIndex
+from subgoal.hierarchy.relabel import mc_tuples
+from subgoal.hierarchy.vicinity import VicinityMemory
+from subgoal.worlds import Oracle, World, resolve_layout
+from subgoal.worlds.core import FORWARD, TURN_LEFT
+
+
+def test_mc_worked_example_gives_the_seven_tuples():
+    s1, s2, s3, s4 = 11, 22, 33, 44
+    t = mc_tuples([s1, s2, s3, s4], "thesis")
+    got = sorted(zip(t["state"].tolist(), t["action"].tolist(), t["reward"].tolist(), t["goal"].tolist()))
+    expected = sorted(
+        [
+            (s1, s2, -1, s2),
+            (s1, s2, -2, s3),
+            (s1, s2, -3, s4),
+            (s1, s3, -3, s4),
+            (s2, s3, -1, s3),
+            (s2, s3, -2, s4),
+            (s3, s4, -1, s4),
+        ]
+    )  # thesis §4.3.3
+    assert got == expected
+    assert t["done"].all()
+
+
+def test_mc_original_variant_drops_goals_one_run_away():
+    s1, s2, s3, s4 = 11, 22, 33, 44
+    t = mc_tuples([s1, s2, s3, s4], "original")
+    got = sorted(zip(t["state"].tolist(), t["action"].tolist(), t["reward"].tolist(), t["goal"].tolist()))
+    assert got == sorted([(s1, s2, -2, s3), (s1, s2, -3, s4), (s1, s3, -3, s4), (s2, s3, -2, s4)])
+    for n in range(3, 9):  # C(n, 3) tuples for n states; the thesis variant adds the n - 1 single runs
+        assert len(mc_tuples(list(range(n)), "original")["state"]) == n * (n - 1) * (n - 2) // 6
+        assert len(mc_tuples(list(range(n)), "thesis")["state"]) == n * (n - 1) * (n - 2) // 6 + n - 1
+    assert mc_tuples([1, 2], "original") is None
+    assert mc_tuples([5], "thesis") is None
+
+
+def test_reachability_pairs_from_a_hand_built_run():
+    world = World(resolve_layout("Empty-5x5"))
+    idx = ReachabilityIndex(world)
+    a, b, c = world.pose_id(0, 0, 0), world.pose_id(1, 0, 0), world.pose_id(1, 0, 1)
+    idx.add_run([a, b, c])
+    assert idx.contains(a, b) and idx.contains(a, c) and idx.contains(b, c)
+    assert not idx.contains(b, a) and not idx.contains(c, b) and not idx.contains(a, a)
+    assert len(idx) == 3
+    pos = World(resolve_layout("Empty-5x5"), "position")
+    pidx = ReachabilityIndex(pos)
+    pidx.add_run([a, b, c])  # position goals: the cell of the later state
+    assert pidx.contains(a, pos.cell_index(1, 0)) and not pidx.contains(b, pos.cell_index(1, 0))
+    big = ReachabilityIndex(World(resolve_layout("FourRooms-51x51")))
+    assert big.nbytes == 10016 * 1252  # one bit per (pose, goal) pair: 12.5 MB
+
+
+def test_vicinity_radius_and_symmetry():
+    world = World(resolve_layout("Empty-5x5"))
+    p = [world.pose_id(x, 0, 0) for x in range(4)]  # a solution walking right, one cell per run
+    cell = [world.cell_index(x, 0) for x in range(4)]
+    v = VicinityMemory(world)
+    v.add_solution(p, radius=1, symmetric=False)
+    assert [v.candidates(c).tolist() for c in cell] == [[], [p[0]], [p[1]], [p[2]]]
+    v2 = VicinityMemory(world)
+    v2.add_solution(p, radius=2, symmetric=False)
+    assert [v2.candidates(c).tolist() for c in cell] == [[], [p[0]], [p[0], p[1]], [p[1], p[2]]]
+    v3 = VicinityMemory(world)
+    v3.add_solution(p, radius=1, symmetric=True)
+    assert [v3.candidates(c).tolist() for c in cell] == [[p[1]], [p[0], p[2]], [p[1], p[3]], [p[2]]]
+    v4 = VicinityMemory(world)
+    v4.add_solution([p[0], world.pose_id(0, 0, 1), p[1]], radius=1, symmetric=False)  # same cell: skipped
+    assert v4.candidates(cell[0]).tolist() == [] and v4.candidates(cell[1]).tolist() == [world.pose_id(0, 0, 1)]
+    assert v4.mean_size() == 1.0
+
+
+class OptimalLow:
+    """A scripted low policy: the shortest-path action (ties to the lowest action)."""
+
+    def __init__(self, world):
+        self.world, self.oracle = world, Oracle(world)
+
+    def act(self, pose, goal):
+        nexts = self.world.next_pose[pose]
+        return int(np.argmin(self.oracle.steps(nexts, np.full(3, goal))))
+
+
+def test_low_run_budget_forward_and_steps():
+    world = World(resolve_layout("Empty-15x15"))
+    goal_of = world.goal_of_pose(np.arange(world.n_poses)).tolist()
+    low = OptimalLow(world)
+    start, far = world.pose_id(0, 0, 0), world.pose_id(14, 14, 0)
+    run = run_low(world, low, start, far, 4, "forward", 120, 0.0, None, goal_of)
+    assert run.actions.count(FORWARD) <= 4 and len(run.actions) <= 8 and not run.achieved
+    assert run.actions.count(FORWARD) == 4 or len(run.actions) == 8
+    run = run_low(world, low, start, far, 4, "steps", 120, 0.0, None, goal_of)
+    assert len(run.actions) == 4
+    spinner = type("Spin", (), {"act": lambda self, p, g: TURN_LEFT})()  # never moves: stops at 2 H_l actions
+    run = run_low(world, spinner, start, far, 4, "forward", 120, 0.0, None, goal_of)
+    assert len(run.actions) == 8 and run.poses[-1] == world.pose_id(0, 0, 0)
+    near = world.pose_id(2, 0, 0)
+    run = run_low(world, low, start, near, 4, "forward", 120, 0.0, None, goal_of)
+    assert run.achieved and len(run.actions) == 2  # stops on arrival
+    run = run_low(world, low, start, far, 4, "forward", 3, 0.0, None, goal_of)
+    assert len(run.actions) == 3  # the episode's steps left
+
+
+def make_rcvl(world_name="Empty-15x15", **kw):
+    world = World(resolve_layout(world_name))
+    return RCVL(world, RCVLConfig(**kw), seed=0), world
+
+
+def test_goal_stack_pops_in_order_and_penalises_illegal_proposals():
+    algo, world = make_rcvl()
+    algo.low.act = OptimalLow(world).act
+    start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
+    sg1, sg2 = world.pose_id(8, 0, 0), world.pose_id(4, 0, 0)
+    script = iter([(start, -1), (sg1, -1), (sg2, -1)])  # first an illegal one (the current cell)
+
+    def propose(state, target, final_goal, train, memo):
+        subgoal, _ = next(script)
+        return subgoal, int(algo.high.grid_ids([subgoal])[0])
+
+    algo.propose = propose
+    for a, b in ((start, sg2), (sg2, sg1), (sg1, goal)):  # each leg known reachable
+        algo.reachable.add_run([a, b])
+    algo.reachable.bits[start, goal >> 3] = 0
+    algo.reachable.bits[start, sg1 >> 3] = 0
+    rec = algo.run_episode(start, goal, eps=0.0, train=True, record_frames=True)
+    assert rec.success and rec.proposals == 3
+    assert rec.penalties == [(start, int(algo.high.grid_ids([start])[0]), goal)]
+    stacks = [tuple(st) for _, st in rec.frames]
+    assert stacks[0] == () and (goal, sg1) in stacks and stacks[-1] == ()
+    assert rec.chain == [start, sg2, sg1, goal]  # the high-level states
+    assert rec.steps == 12  # optimal: 12 forward moves in three runs of 4
+
+
+def test_subgoal_choice_takes_the_best_candidate_and_falls_back():
+    algo, world = make_rcvl()
+    target = world.pose_id(10, 10, 0)
+    cands = [world.pose_id(9, 10, 0), world.pose_id(10, 9, 1), world.pose_id(8, 8, 2)]
+    for c in cands:
+        algo.vicinity.members[world.cell_index(10, 10), c] = True
+    scores = {cands[0]: -3.0, cands[1]: -1.5, cands[2]: -2.0}
+    algo.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
+    state = world.pose_id(0, 0, 0)
+    assert algo.propose(state, target, target, train=True, memo={})[0] == cands[1]
+    calls = []
+    algo.high.propose = lambda s, g, deterministic: calls.append(deterministic) or (7, 0)
+    assert algo.propose(state, world.pose_id(3, 3, 0), target, train=False, memo={}) == (7, 0)
+    assert calls == [True]  # deterministic fallback at test time
+    on_cell = world.pose_id(10, 9, 3)  # the current state's cell is never proposed
+    assert algo.propose(on_cell, target, target, train=True, memo={})[0] == cands[2]
+
+
+def test_preliminary_acquisition_round_and_flat_shapes():
+    for flat in (False, True):
+        algo, world = make_rcvl(
+            "Empty-15x15",
+            preliminary=PreliminaryConfig(samples=1, repetitions=4, flat=flat, low_learning=False),
+            epsilon=EpsilonConfig(eps_max=0.0, eps_min=0.0),
+        )
+        algo.low.act = OptimalLow(world).act
+        seen = []
+        algo.vicinity.add_solution = lambda sol, r, sym: seen.append(list(sol))
+        start, goal = world.sample_start_goal(np.random.default_rng(np.random.SeedSequence(0).spawn(4)[0]))
+        steps = algo.prepare()
+        (solution,) = seen
+        assert solution[0] == start and len(solution) == 5 and steps > 0
+        d = Oracle(world).steps(solution, np.full(5, goal))
+        if flat:  # every run heads to the same goal: the distance only shrinks
+            assert np.all(np.diff(d) <= 0)
+        else:  # round: back towards the previous start every other run
+            assert d[2] >= d[1]
+
+
+def test_rcvl_config_validation():
+    with pytest.raises(ValueError, match="radius"):
+        RCVLConfig(radius=0).validate()
+    with pytest.raises(ValueError, match="goal_mode"):
+        RCVLConfig(goal_mode="position").validate()
