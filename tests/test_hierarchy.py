@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from subgoal.algorithms.rcvl import RCVL, PreliminaryConfig, RCVLConfig
-from subgoal.learners.schedules import EpsilonConfig
 from subgoal.hierarchy.low_run import run_low
 from subgoal.hierarchy.reachability import ReachabilityIndex
 from subgoal.hierarchy.relabel import mc_tuples
 from subgoal.hierarchy.vicinity import VicinityMemory
+from subgoal.learners.schedules import EpsilonConfig
 from subgoal.worlds import Oracle, World, resolve_layout
 from subgoal.worlds.core import FORWARD, TURN_LEFT
 
@@ -170,7 +170,7 @@ def test_preliminary_acquisition_round_and_flat_shapes():
         )
         algo.low.act = OptimalLow(world).act
         seen = []
-        algo.vicinity.add_solution = lambda sol, r, sym: seen.append(list(sol))
+        algo.vicinity.add_solution = lambda sol, r, sym, seen=seen: seen.append(list(sol))
         start, goal = world.sample_start_goal(np.random.default_rng(np.random.SeedSequence(0).spawn(4)[0]))
         steps = algo.prepare()
         (solution,) = seen
