@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
+from helpers import FAST, metrics_without_wall, train
 
 from subgoal.cli import main
 from subgoal.errors import CheckpointError, UsageError
@@ -18,48 +17,6 @@ from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint
 from subgoal.experiments.config import parse_set
 from subgoal.experiments.setup import resolve_config
 from subgoal.experiments.trainer import Trainer
-
-FAST = [
-    "--set",
-    "protocol.eval_every=25",
-    "--set",
-    "protocol.eval_episodes=20",
-    "--set",
-    "protocol.test_episodes=50",
-    "--set",
-    "protocol.checkpoint_every=25",
-    "--quiet",
-]
-
-
-def metrics_without_wall(run: Path) -> list[dict]:
-    rows = list(csv.DictReader((run / "metrics.csv").open()))
-    for r in rows:
-        r.pop("wall_seconds")
-    return rows
-
-
-def train(tmp_path, name, algo="ddqn-her", env="Empty-5x5", episodes=100, seed=0, extra=()):
-    out = tmp_path / name
-    code = main(
-        [
-            "train",
-            "--algo",
-            algo,
-            "--env",
-            env,
-            "--episodes",
-            str(episodes),
-            "--seed",
-            str(seed),
-            "--out",
-            str(out),
-            *FAST,
-            *extra,
-        ]
-    )
-    assert code == 0
-    return out
 
 
 def test_config_resolution_order_and_saved_config(tmp_path):

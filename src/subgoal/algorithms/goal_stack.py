@@ -44,7 +44,7 @@ class HierarchyConfig:
     """What every goal-stack hierarchy shares. Defaults: thesis Tables A.1-A.4 unless noted.
 
     Attributes:
-        low: The low-level DDQN (Table A.3).
+        low: The low-level DDQN (Table A.3's (128,)*4; the original code used (256, 256)).
         high: The high-level SAC (Table A.4).
         epsilon: Exploration of low actions and of the reachability test (Table A.3).
         her: Low-level hindsight relabelling over the whole episode (k = 1 'future').
@@ -58,7 +58,7 @@ class HierarchyConfig:
         goal_mode: ``"pose"`` (3-D goals, the thesis) or ``"position"`` (the original LRGP).
     """
 
-    low: DDQNConfig = field(default_factory=lambda: DDQNConfig(hidden=(256, 256)))
+    low: DDQNConfig = field(default_factory=DDQNConfig)
     high: SACConfig = field(default_factory=SACConfig)
     epsilon: EpsilonConfig = field(default_factory=EpsilonConfig)
     her: HERConfig = field(default_factory=HERConfig)

@@ -95,6 +95,14 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from subgoal.experiments.report import machine, table
+
+    print(f"Mean over seeds with a 95% percentile-bootstrap interval of the mean; machine: {machine()}.\n")
+    print(table(args.runs, args.test_file))
+    return 0
+
+
 def add_experiment_commands(sub) -> None:
     from subgoal.algorithms import ALGORITHMS
 
@@ -128,3 +136,8 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--out", type=Path, required=True, help="output PNG")
     p.add_argument("--label", action="append", help="legend label per group (default algo/world)")
     p.set_defaults(func=_cmd_plot)
+
+    p = sub.add_parser("report", help="markdown table of finished runs: mean and 95%% interval over seeds")
+    p.add_argument("runs", type=Path, nargs="+", help="run directories (unfinished ones are skipped)")
+    p.add_argument("--test-file", default="test.json", help="which test to report, e.g. test-ep25000.json")
+    p.set_defaults(func=_cmd_report)

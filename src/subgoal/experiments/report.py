@@ -1,0 +1,82 @@
+"""Aggregate finished runs into a markdown table: per algorithm and world, the mean
+over seeds of the final-test metrics with a 95% percentile-bootstrap interval."""
+
+from __future__ import annotations
+
+import json
+import platform
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from subgoal.errors import UsageError
+
+
+def bootstrap_ci(values, rng: np.random.Generator, n_boot: int = 10_000, level: float = 0.95):
+    """(mean, low, high) of the mean of ``values`` by the percentile bootstrap."""
+    values = np.asarray(values, dtype=float)
+    values = values[~np.isnan(values)]
+    if len(values) == 0:
+        return float("nan"), float("nan"), float("nan")
+    mean = float(values.mean())
+    if len(values) == 1:
+        return mean, mean, mean
+    boot = values[rng.integers(len(values), size=(n_boot, len(values)))].mean(axis=1)
+    lo, hi = np.percentile(boot, [50 * (1 - level), 50 * (1 + level)])
+    return mean, float(lo), float(hi)
+
+
+def _cell(values, rng, digits: int = 3) -> str:
+    mean, lo, hi = bootstrap_ci(values, rng)
+    if np.isnan(mean):
+        return "–"
+    if lo == hi:
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def collect(runs: list[Path], test_file: str = "test.json") -> dict[tuple[str, str], list[dict]]:
+    groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    for run in runs:
+        path = Path(run) / test_file
+        if not path.is_file():
+            continue
+        result = json.loads(path.read_text())
+        groups[(result["algo"], Path(result["env"]).stem)].append(result)
+    return groups
+
+
+def table(runs: list[Path], test_file: str = "test.json") -> str:
+    groups = collect(runs, test_file)
+    if not groups:
+        raise UsageError(f"no finished runs ({test_file}) among the {len(runs)} given")
+    rng = np.random.default_rng(0)
+    lines = [
+        "| algorithm | world | seeds | episodes | test success | steps / optimal | mean steps (successes) "
+        "| optimal mean | subgoals | wall s / 1000 ep |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for (algo, env), results in sorted(groups.items()):
+        episodes = sorted({r["episodes_trained"] for r in results})
+        per_k = [1000 * r["wall_seconds"] / r["episodes_trained"] for r in results]
+        lines.append(
+            f"| {algo} | {env} | {len(results)} ({', '.join(str(r['seed']) for r in results)}) "
+            f"| {', '.join(map(str, episodes))} | {_cell([r['success_rate'] for r in results], rng)} "
+            f"| {_cell([r['steps_over_optimal'] for r in results], rng)} "
+            f"| {_cell([r['mean_steps_success'] for r in results], rng, 2)} "
+            f"| {np.mean([r['optimal_mean_steps'] for r in results]):.3f} "
+            f"| {_cell([r.get('subgoals_per_episode', float('nan')) for r in results], rng, 2)} "
+            f"| {np.median(per_k):.1f} |"
+        )
+    return "\n".join(lines)
+
+
+def machine() -> str:
+    import os
+
+    import torch
+
+    return (
+        f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, torch {torch.__version__}"
+    )

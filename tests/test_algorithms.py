@@ -1,0 +1,71 @@
+"""The hierarchical algorithms end to end: real learning runs, and exact resume."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from helpers import metrics_without_wall, train
+
+from subgoal.cli import main
+from subgoal.experiments.setup import resolve_config
+from subgoal.experiments.trainer import Trainer
+
+
+def test_lrgp_learns_empty_5x5(tmp_path):
+    """A real learning run: fixed seed, 300 episodes, greedy test success >= 0.8 (measured 0.94 at 300)."""
+    run = train(tmp_path, "lrgp", algo="lrgp", episodes=300, extra=["--set", "protocol.test_episodes=200"])
+    result = json.loads((run / "test.json").read_text())
+    assert result["success_rate"] >= 0.8
+    assert result["subgoals_per_episode"] > 0 and 0 < result["low_success"] <= 1
+
+
+def test_rcvl_learns_four_rooms_9x9(tmp_path):
+    """A real learning run: FourRooms 9x9 ("10x10"), 700 episodes, greedy test success >= 0.4."""
+    run = train(
+        tmp_path,
+        "rcvl",
+        algo="rcvl",
+        env="FourRooms-10x10",
+        episodes=700,
+        extra=["--set", "protocol.test_episodes=200"],
+    )
+    result = json.loads((run / "test.json").read_text())
+    assert result["success_rate"] >= 0.4
+    assert result["steps_over_optimal"] < 1.6
+
+
+@pytest.mark.parametrize("algo", ["rcvl", "lrgp"])
+def test_hierarchy_resume_matches_an_uninterrupted_run(tmp_path, algo, monkeypatch):
+    extra = ["--set", "agent.preliminary.samples=20"] if algo == "rcvl" else []
+    reference = train(tmp_path, "ref", algo=algo, env="FourRooms-5x5", episodes=75, extra=extra)
+    cfg = resolve_config(
+        algo,
+        env="FourRooms-5x5",
+        seed=0,
+        overrides={
+            "protocol": {
+                "episodes": 75,
+                "eval_every": 25,
+                "eval_episodes": 20,
+                "test_episodes": 50,
+                "checkpoint_every": 25,
+            },
+            **({"agent": {"preliminary": {"samples": 20}}} if algo == "rcvl" else {}),
+        },
+    )
+    out = tmp_path / "cut"
+    trainer = Trainer.create(cfg, out, quiet=True)
+    original = trainer.algo.train_episode
+
+    def interrupted(episode):
+        if episode == 60:
+            raise KeyboardInterrupt
+        return original(episode)
+
+    monkeypatch.setattr(trainer.algo, "train_episode", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        trainer.train()
+    assert not (out / "test.json").exists()
+    assert main(["train", "--resume", str(out), "--quiet"]) == 0
+    assert metrics_without_wall(out) == metrics_without_wall(reference)
