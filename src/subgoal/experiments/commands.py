@@ -97,10 +97,73 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 def _cmd_report(args: argparse.Namespace) -> int:
     from subgoal.experiments.report import machine, table
+    from subgoal.experiments.study_report import study_report
 
+    if len(args.runs) == 1 and (args.runs[0] / "study.yaml").is_file():
+        text = study_report(args.runs[0])
+        (args.runs[0] / "report.md").write_text(text)
+        if args.out:
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            args.out.write_text(text)
+        print(text)
+        return 0
     print(f"Mean over seeds with a 95% percentile-bootstrap interval of the mean; machine: {machine()}.\n")
     print(table(args.runs, args.test_file))
     return 0
+
+
+def _run_study(study, out: Path, args) -> int:
+    from subgoal.experiments.executors import run_trials
+    from subgoal.experiments.study import save_spec
+    from subgoal.experiments.study_report import study_report
+
+    out.mkdir(parents=True, exist_ok=True)
+    previous = out / "study.yaml"
+    if previous.is_file():
+        from subgoal.experiments.config import load_yaml
+
+        if load_yaml(previous) != study.spec:
+            print(f"subgoal study: error: {out} holds another study; choose another --out", file=sys.stderr)
+            return 2
+    save_spec(study, out)
+    print(f"study {study.name}: {len(study.trials)} trials -> {out} ({args.backend} backend)", flush=True)
+
+    def progress(record: dict) -> None:
+        extra = f" ({record['error']})" if record.get("error") else ""
+        print(f"  {record['status']:<8} {record['name']}{extra}", flush=True)
+
+    records = run_trials(
+        study.trials, out, backend=args.backend, workers=args.workers, address=args.address, on_result=progress
+    )
+    text = study_report(out)
+    (out / "report.md").write_text(text)
+    print(text)
+    failed = [r for r in records if r["status"] == "failed"]
+    if failed:
+        print(f"subgoal study: {len(failed)} trial(s) failed; see their error.txt", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    from subgoal.experiments.study import load_study
+
+    study = load_study(args.file)
+    return _run_study(study, args.out or Path("runs") / "studies" / study.name, args)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from subgoal.experiments.study import load_study
+
+    study = load_study("main-comparison-quick" if args.quick else "main-comparison")
+    return _run_study(study, args.out or Path("runs") / "studies" / study.name, args)
+
+
+def _add_backend_options(p) -> None:
+    p.add_argument("--out", type=Path, help="study directory (default runs/studies/NAME)")
+    p.add_argument("--backend", choices=["local", "ray"], default="local", help="local process pool (default) or Ray")
+    p.add_argument("--address", help="address of a running Ray cluster (default: start Ray on this machine)")
+    p.add_argument("--workers", type=int, help="trials at a time (default: one per core)")
 
 
 def add_experiment_commands(sub) -> None:
@@ -137,7 +200,18 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--label", action="append", help="legend label per group (default algo/world)")
     p.set_defaults(func=_cmd_plot)
 
-    p = sub.add_parser("report", help="markdown table of finished runs: mean and 95%% interval over seeds")
-    p.add_argument("runs", type=Path, nargs="+", help="run directories (unfinished ones are skipped)")
-    p.add_argument("--test-file", default="test.json", help="which test to report, e.g. test-ep25000.json")
+    p = sub.add_parser("report", help="aggregate a study directory, or a table of run directories")
+    p.add_argument("runs", type=Path, nargs="+", help="a study directory, or run directories")
+    p.add_argument("--test-file", default="test.json", help="runs: which test to report, e.g. test-ep25000.json")
+    p.add_argument("--out", type=Path, help="study: also write the report here (e.g. docs/results.md)")
     p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("study", help="run a study file: a grid of trials, multi-seed, resumable")
+    p.add_argument("file", type=Path, help="study YAML file, or the name of a bundled study")
+    _add_backend_options(p)
+    p.set_defaults(func=_cmd_study)
+
+    p = sub.add_parser("reproduce", help="the thesis's main comparison end to end (--quick: a 15-minute scale)")
+    p.add_argument("--quick", action="store_true", help="the small scale: minutes, still showing the ranking")
+    _add_backend_options(p)
+    p.set_defaults(func=_cmd_reproduce)

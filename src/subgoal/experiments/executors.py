@@ -1,0 +1,119 @@
+"""Running a study's trials: a local process pool (default) or Ray.
+
+Both call the same ``run_trial`` in a fresh process with one torch thread, and
+write the same run directories, so a study's results do not depend on the
+backend. A trial that fails records its error in ``error.txt`` and never stops
+the others; rerunning skips finished trials and resumes interrupted ones from
+their checkpoints.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import traceback
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict
+from pathlib import Path
+
+from subgoal.errors import UsageError
+from subgoal.experiments.study import Trial
+
+BACKENDS = ("local", "ray")
+
+
+def trial_dir(study_dir: Path, trial: Trial) -> Path:
+    return Path(study_dir) / "trials" / trial.name
+
+
+def run_trial(spec: dict, out: str) -> dict:
+    """Train one trial to completion (or resume it); never raises."""
+    import torch
+
+    from subgoal.experiments.study import Trial
+    from subgoal.experiments.trainer import Trainer, is_run_dir
+
+    torch.set_num_threads(1)
+    trial = Trial(**{**spec, "point": tuple(tuple(p) for p in spec["point"])})
+    path = Path(out)
+    try:
+        if (path / "test.json").is_file():
+            return {"name": trial.name, "status": "skipped"}
+        if is_run_dir(path):
+            trainer = Trainer.resume(path, quiet=True)
+            status = "resumed"
+        else:
+            trainer = Trainer.create(trial.config(), path, quiet=True)
+            status = "finished"
+        trainer.train()
+        (path / "error.txt").unlink(missing_ok=True)
+        return {"name": trial.name, "status": status}
+    except Exception as exc:  # isolate the failure; the study goes on
+        path.mkdir(parents=True, exist_ok=True)
+        (path / "error.txt").write_text(traceback.format_exc())
+        return {"name": trial.name, "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+
+
+def run_trials(
+    trials: list[Trial],
+    study_dir: Path,
+    backend: str = "local",
+    workers: int | None = None,
+    address: str | None = None,
+    on_result: Callable[[dict], None] | None = None,
+) -> list[dict]:
+    """Run every unfinished trial; returns one status record per trial."""
+    if backend not in BACKENDS:
+        raise UsageError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    study_dir = Path(study_dir).resolve()
+    jobs = [(asdict(t), str(trial_dir(study_dir, t))) for t in trials]
+    done = [{"name": t.name, "status": "skipped"} for t in trials if (trial_dir(study_dir, t) / "test.json").is_file()]
+    pending = [j for j, t in zip(jobs, trials) if not (trial_dir(study_dir, t) / "test.json").is_file()]
+    for record in done:
+        on_result and on_result(record)
+    if not pending:
+        return done
+    workers = workers or os.cpu_count() or 1
+    run = _run_ray if backend == "ray" else _run_local
+    return done + run(pending, workers, address, on_result)
+
+
+def _run_local(jobs, workers, address, on_result) -> list[dict]:
+    if address:
+        raise UsageError("--address is for the ray backend")
+    results = []
+    context = multiprocessing.get_context("spawn")  # a clean interpreter per worker: no forked torch state
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context) as pool:
+        futures = [pool.submit(run_trial, spec, out) for spec, out in jobs]
+        for future in as_completed(futures):
+            record = future.result()
+            results.append(record)
+            on_result and on_result(record)
+    return results
+
+
+def _run_ray(jobs, workers, address, on_result) -> list[dict]:
+    try:
+        import ray
+    except ImportError:
+        raise UsageError("the ray backend needs Ray: pip install 'subgoal[studies]'") from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:  # a local Ray instance on this machine
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    remote = ray.remote(num_cpus=1, max_retries=0)(run_trial)
+    refs = [remote.remote(spec, out) for spec, out in jobs]
+    results = []
+    try:
+        while refs:
+            ready, refs = ray.wait(refs, num_returns=1)
+            record = ray.get(ready[0])
+            results.append(record)
+            on_result and on_result(record)
+    finally:
+        if started_here:
+            ray.shutdown()
+    return results

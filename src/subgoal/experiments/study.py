@@ -1,0 +1,197 @@
+"""Studies: a YAML grid of algorithms x worlds x parameter values x seeds, expanded
+into independent trials, each an ordinary run directory of the training harness.
+
+A study file::
+
+    name: radius                       # required
+    description: RCVL vicinity radius (thesis §5.3.1, Table 5.2)
+    algos: [rcvl]                      # required
+    envs: [FourRooms-15x15]            # required
+    seeds: 3                           # a count (0..n-1) or a list
+    seeds_per_algo: {rcvl: 5}          # optional, overrides seeds per algorithm
+    preset: default                    # optional
+    episodes: 25000                    # optional
+    set: {agent.high_horizon: 15}      # optional, applied to every trial
+    algo_set: {lrgp: {...}}            # optional, per algorithm
+    grid: {agent.radius: [1, 2, 3]}    # optional, cartesian product of values,
+                                       # or a list of points [{agent.radius: 1, agent.symmetric: true}, ...]
+    thesis: {...}                      # optional, the thesis's figures for the report
+
+Everything is checked (keys, algorithms, worlds, every trial's configuration)
+before anything runs.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from subgoal.errors import UsageError
+from subgoal.experiments.config import TrainConfig, dotted_to_nested, load_yaml
+
+STUDY_KEYS = {
+    "name",
+    "description",
+    "algos",
+    "envs",
+    "seeds",
+    "seeds_per_algo",
+    "preset",
+    "episodes",
+    "set",
+    "algo_set",
+    "grid",
+    "thesis",
+}
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One run of a study: an algorithm, a world, a grid point and a seed."""
+
+    name: str
+    algo: str
+    env: str
+    seed: int
+    preset: str
+    episodes: int | None
+    overrides: dict = field(hash=False)
+    point: tuple = ()  # ((dotted key, value), ...) of the grid
+
+    @property
+    def condition(self) -> str:
+        """The trial's name without its seed: runs of one condition are pooled."""
+        return self.name.rsplit("-s", 1)[0]
+
+    def config(self) -> TrainConfig:
+        from subgoal.experiments.setup import resolve_config
+
+        return resolve_config(
+            self.algo,
+            preset=self.preset,
+            overrides=self.overrides,
+            env=self.env,
+            seed=self.seed,
+            protocol={"episodes": self.episodes} if self.episodes else None,
+        )
+
+
+@dataclass
+class Study:
+    name: str
+    description: str
+    trials: list[Trial]
+    thesis: dict
+    spec: dict
+
+
+def _seeds(value, where: str) -> list[int]:
+    if isinstance(value, bool):
+        raise UsageError(f"{where} must be a count or a list of integers")
+    if isinstance(value, int):
+        if value <= 0:
+            raise UsageError(f"{where} must be positive, got {value}")
+        return list(range(value))
+    if isinstance(value, list) and value and all(isinstance(v, int) and not isinstance(v, bool) for v in value):
+        return value
+    raise UsageError(f"{where} must be a positive count or a non-empty list of integers, got {value!r}")
+
+
+def _slug(value: Any) -> str:
+    text = ",".join(map(str, value)) if isinstance(value, list | tuple) else str(value)
+    return text.replace("/", "_").replace(" ", "")
+
+
+def _short_key(key: str) -> str:
+    for prefix in ("agent.", "protocol."):
+        if key.startswith(prefix):
+            return key[len(prefix) :]
+    return key
+
+
+def parse_study(spec: dict, source: str = "study") -> Study:
+    from subgoal.algorithms import ALGORITHMS
+    from subgoal.experiments.setup import canonical_env
+
+    if not isinstance(spec, dict):
+        raise UsageError(f"{source}: a study file must hold a mapping")
+    unknown = set(spec) - STUDY_KEYS
+    if unknown:
+        raise UsageError(f"{source}: unknown study key {sorted(unknown)[0]!r} (known: {', '.join(sorted(STUDY_KEYS))})")
+    for key in ("name", "algos", "envs"):
+        if key not in spec:
+            raise UsageError(f"{source}: the study needs {key!r}")
+    algos, envs = spec["algos"], spec["envs"]
+    if not isinstance(algos, list) or not algos or not isinstance(envs, list) or not envs:
+        raise UsageError(f"{source}: 'algos' and 'envs' must be non-empty lists (an empty grid runs nothing)")
+    for algo in algos:
+        if algo not in ALGORITHMS:
+            raise UsageError(f"{source}: unknown algorithm {algo!r}; choose from {', '.join(ALGORITHMS)}")
+    try:
+        envs = [canonical_env(e) for e in envs]
+    except ValueError as exc:
+        raise UsageError(f"{source}: {exc}") from None
+    seeds = _seeds(spec.get("seeds", 1), f"{source}: seeds")
+    per_algo = {a: _seeds(v, f"{source}: seeds_per_algo.{a}") for a, v in (spec.get("seeds_per_algo") or {}).items()}
+    grid = spec.get("grid") or {}
+    if isinstance(grid, list):  # explicit grid points
+        if not grid or not all(isinstance(p, dict) and p for p in grid):
+            raise UsageError(f"{source}: a 'grid' list must hold non-empty mappings of key: value")
+        points = [tuple(p.items()) for p in grid]
+    elif isinstance(grid, dict) and all(isinstance(v, list) and v for v in grid.values()):
+        points = list(itertools.product(*[[(k, v) for v in values] for k, values in grid.items()]))
+    else:
+        raise UsageError(f"{source}: 'grid' must map keys to non-empty lists of values, or list grid points")
+    common = spec.get("set") or {}
+    algo_set = spec.get("algo_set") or {}
+    for name, mapping in (("set", common), ("algo_set", algo_set)):
+        if not isinstance(mapping, dict):
+            raise UsageError(f"{source}: '{name}' must be a mapping")
+    trials: list[Trial] = []
+    for algo, env, point in itertools.product(algos, envs, points):
+        overrides = {**common, **(algo_set.get(algo) or {}), **dict(point)}
+        label = "-".join([algo, Path(env).stem] + [f"{_short_key(k)}={_slug(v)}" for k, v in point])
+        for seed in per_algo.get(algo, seeds):
+            trials.append(
+                Trial(
+                    name=f"{label}-s{seed}",
+                    algo=algo,
+                    env=env,
+                    seed=seed,
+                    preset=spec.get("preset", "default"),
+                    episodes=spec.get("episodes"),
+                    overrides=dotted_to_nested(overrides),
+                    point=tuple(point),
+                )
+            )
+    for trial in trials:  # refuse a bad configuration before any trial runs
+        try:
+            trial.config()
+        except UsageError as exc:
+            raise UsageError(f"{source}: trial {trial.name}: {exc}") from None
+    return Study(spec["name"], spec.get("description", ""), trials, spec.get("thesis") or {}, spec)
+
+
+def load_study(path: str | Path) -> Study:
+    path = Path(path)
+    if not path.is_file():
+        bundled = Path(__file__).resolve().parent.parent / "studies" / f"{path.name.removesuffix('.yaml')}.yaml"
+        if not bundled.is_file():
+            raise UsageError(f"no study file {str(path)!r} (bundled studies: {', '.join(bundled_studies())})")
+        path = bundled
+    return parse_study(load_yaml(path), path.name)
+
+
+def bundled_studies() -> list[str]:
+    folder = Path(__file__).resolve().parent.parent / "studies"
+    return sorted(p.stem for p in folder.glob("*.yaml"))
+
+
+def save_spec(study: Study, out: Path) -> None:
+    from subgoal.experiments.files import atomic_write_text
+
+    atomic_write_text(out / "study.yaml", yaml.safe_dump(study.spec, sort_keys=False))

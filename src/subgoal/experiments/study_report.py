@@ -1,0 +1,191 @@
+"""``subgoal report STUDY_DIR``: a study's per-trial results aggregated over seeds.
+
+Point estimates and 95% stratified-bootstrap intervals (rliable) of the mean and
+the interquartile mean (IQM) of the final-test metrics, the probability of
+improvement between conditions, the thesis's figures beside ours, and learning
+curves with bootstrap bands. Everything is computed from the trials' files.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from subgoal.errors import UsageError
+from subgoal.experiments.config import load_yaml
+from subgoal.experiments.executors import trial_dir
+from subgoal.experiments.plots import bootstrap_band, read_metrics
+from subgoal.experiments.report import machine
+from subgoal.experiments.study import Study, parse_study
+
+BOOTSTRAP_REPS = 2000
+
+
+def interval_estimates(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS) -> dict[str, dict]:
+    """Mean and IQM with 95% stratified-bootstrap intervals per group of per-run scores."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    data = {k: np.asarray(v, dtype=float).reshape(-1, 1) for k, v in groups.items() if len(v)}
+
+    def aggregate(x):
+        return np.array([metrics.aggregate_mean(x), metrics.aggregate_iqm(x)])
+
+    points, cis = rly.get_interval_estimates(data, aggregate, reps=reps, random_state=np.random.RandomState(0))
+    return {
+        k: {"mean": points[k][0], "mean_ci": tuple(cis[k][:, 0]), "iqm": points[k][1], "iqm_ci": tuple(cis[k][:, 1])}
+        for k in data
+    }
+
+
+def improvement_probabilities(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS) -> dict[tuple, tuple]:
+    """P(X > Y) for every ordered pair of groups, with a 95% bootstrap interval."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    pairs = {}
+    names = [k for k, v in groups.items() if len(v)]
+    for x in names:
+        for y in names:
+            if x != y:
+                pairs[f"{x}|{y}"] = [
+                    np.asarray(groups[x], float).reshape(-1, 1),
+                    np.asarray(groups[y], float).reshape(-1, 1),
+                ]
+    if not pairs:
+        return {}
+    points, cis = rly.get_interval_estimates(
+        pairs, metrics.probability_of_improvement, reps=reps, random_state=np.random.RandomState(0)
+    )
+    out = {}
+    for k in pairs:
+        lo, hi = np.ravel(cis[k])
+        out[tuple(k.split("|"))] = (float(np.ravel(points[k])[0]), float(lo), float(hi))
+    return out
+
+
+def _fmt(est: dict | None, key: str = "mean", digits: int = 3) -> str:
+    if est is None or math.isnan(est[key]):
+        return "–"
+    lo, hi = est[f"{key}_ci"]
+    return f"{est[key]:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def load_study_dir(study_dir: Path) -> Study:
+    path = Path(study_dir) / "study.yaml"
+    if not path.is_file():
+        raise UsageError(f"{str(study_dir)!r} is not a study directory (no study.yaml)")
+    return parse_study(load_yaml(path), str(path))
+
+
+def study_report(study_dir: Path) -> str:
+    """The markdown report of a study; also writes its figures into ``STUDY_DIR/figures``."""
+    study_dir = Path(study_dir)
+    study = load_study_dir(study_dir)
+    by_condition: dict[str, list] = defaultdict(list)
+    failed, missing = [], []
+    for trial in study.trials:
+        folder = trial_dir(study_dir, trial)
+        if (folder / "test.json").is_file():
+            by_condition[trial.condition].append((trial, json.loads((folder / "test.json").read_text())))
+        elif (folder / "error.txt").is_file():
+            failed.append((trial, (folder / "error.txt").read_text().strip().splitlines()[-1]))
+        else:
+            missing.append(trial)
+    lines = [f"## Study `{study.name}`", ""]
+    if study.description:
+        lines += [study.description, ""]
+    results = [r for rows in by_condition.values() for _, r in rows]
+    wall = sum(r["wall_seconds"] for r in results)
+    episodes = sorted({r["episodes_trained"] for r in results})
+    lines += [
+        f"{len(results)} of {len(study.trials)} trials finished; episodes per trial {', '.join(map(str, episodes))}; "
+        f"{wall / 60:.0f} min of training in all; machine: {machine()}. Each figure: mean over seeds "
+        f"[95% stratified-bootstrap interval, rliable, {BOOTSTRAP_REPS} resamples]; IQM the interquartile mean; "
+        f"the test is {results[0]['test_episodes'] if results else '–'} greedy episodes per trial.",
+        "",
+    ]
+    metrics_of = {
+        "success": lambda r: r["success_rate"],
+        "steps_over_optimal": lambda r: r["steps_over_optimal"],
+        "mean_steps": lambda r: r["mean_steps_success"],
+    }
+    est = {
+        name: interval_estimates({c: [f(r) for _, r in rows] for c, rows in by_condition.items()})
+        for name, f in metrics_of.items()
+    }
+    thesis = study.thesis or {}
+    lines += [
+        "| condition | seeds | test success | success IQM | steps / optimal | mean steps (successes) | optimal "
+        "| subgoals | wall s / 1000 ep | thesis |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for condition in sorted(by_condition):
+        rows = by_condition[condition]
+        rs = [r for _, r in rows]
+        subgoals = [r.get("subgoals_per_episode", float("nan")) for r in rs]
+        per_k = np.median([1000 * r["wall_seconds"] / r["episodes_trained"] for r in rs])
+        lines.append(
+            f"| {condition} | {len(rs)} ({', '.join(str(t.seed) for t, _ in rows)}) "
+            f"| {_fmt(est['success'].get(condition))} | {_fmt(est['success'].get(condition), 'iqm')} "
+            f"| {_fmt(est['steps_over_optimal'].get(condition))} | {_fmt(est['mean_steps'].get(condition), digits=2)} "
+            f"| {np.mean([r['optimal_mean_steps'] for r in rs]):.3f} "
+            f"| {'–' if np.isnan(subgoals).all() else f'{np.nanmean(subgoals):.2f}'} | {per_k:.1f} "
+            f"| {thesis.get(condition, '–')} |"
+        )
+    if len(by_condition) > 1:
+        probs = improvement_probabilities({c: [r["success_rate"] for _, r in rows] for c, rows in by_condition.items()})
+        names = sorted(by_condition)
+        lines += ["", "Probability that the row's test success exceeds the column's (rliable), with 95% interval:", ""]
+        lines += ["| P(row > column) | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
+        for x in names:
+            cells = ["–" if x == y else "{:.2f} [{:.2f}, {:.2f}]".format(*probs[(x, y)]) for y in names]
+            lines.append(f"| {x} | " + " | ".join(cells) + " |")
+    figure = _curves(study_dir, study, by_condition)
+    if figure:
+        lines += ["", f"![learning curves]({figure.relative_to(study_dir)})"]
+    if failed:
+        lines += ["", "Failed trials:"] + [f"- {t.name}: {err}" for t, err in failed]
+    if missing:
+        lines += ["", f"Not finished: {', '.join(t.name for t in missing)}"]
+    return "\n".join(lines) + "\n"
+
+
+def _curves(study_dir: Path, study: Study, by_condition) -> Path | None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    envs = sorted({t.env for rows in by_condition.values() for t, _ in rows})
+    if not envs:
+        return None
+    rng = np.random.default_rng(0)
+    fig, axes = plt.subplots(1, len(envs), figsize=(5.5 * len(envs), 3.8), squeeze=False)
+    for ax, env in zip(axes[0], envs):
+        for condition in sorted(by_condition):
+            rows = [(t, r) for t, r in by_condition[condition] if t.env == env]
+            if not rows:
+                continue
+            curves = [read_metrics(trial_dir(study_dir, t)) for t, _ in rows]
+            top = min(c["episode"][-1] for c in curves)
+            grid = np.linspace(curves[0]["episode"][0], top, 200)
+            stacked = np.stack([np.interp(grid, c["episode"], c["success_rate"]) for c in curves])
+            mean, lo, hi = bootstrap_band(stacked, rng)
+            (line,) = ax.plot(grid, mean, label=f"{condition} (n={len(rows)})")
+            ax.fill_between(grid, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
+        ax.set_title(Path(env).stem)
+        ax.set_xlabel("training episodes")
+        ax.set_ylabel("evaluation success (50 episodes)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    out = Path(study_dir) / "figures" / "learning-curves.png"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

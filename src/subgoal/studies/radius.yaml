@@ -1,0 +1,13 @@
+name: radius
+description: RCVL vicinity radius 1-5 low runs (thesis §5.3.1, Table 5.2, Fig. 5.7).
+algos: [rcvl]
+envs: [FourRooms-15x15]
+seeds: 3
+episodes: 25000
+grid: {agent.radius: [1, 2, 3, 4, 5]}
+thesis:
+  rcvl-FourRooms-15x15-radius=1: "16.83 steps (Table 5.2)"
+  rcvl-FourRooms-15x15-radius=2: "17.52 steps (Table 5.2)"
+  rcvl-FourRooms-15x15-radius=3: "17.31 steps (Table 5.2)"
+  rcvl-FourRooms-15x15-radius=4: "17.24 steps (Table 5.2)"
+  rcvl-FourRooms-15x15-radius=5: "17.17 steps (Table 5.2)"

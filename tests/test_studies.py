@@ -1,0 +1,162 @@
+"""Studies: expansion, both executors, resume, failure isolation, and the statistics."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+import yaml
+from helpers import metrics_without_wall
+
+from subgoal.cli import main
+from subgoal.errors import UsageError
+from subgoal.experiments.executors import run_trials, trial_dir
+from subgoal.experiments.study import load_study, parse_study
+from subgoal.experiments.study_report import improvement_probabilities, interval_estimates, study_report
+
+TINY = {
+    "name": "tiny",
+    "algos": ["ddqn-her"],
+    "envs": ["Empty-5x5"],
+    "seeds": 2,
+    "episodes": 50,
+    "set": {
+        "protocol.eval_every": 25,
+        "protocol.eval_episodes": 10,
+        "protocol.test_episodes": 20,
+        "protocol.checkpoint_every": 25,
+    },
+    "grid": {"agent.q.lr": [0.0003, 0.001]},
+}
+
+
+def write_study(tmp_path, spec, name="study.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+def test_expansion_names_every_trial():
+    study = parse_study(TINY)
+    assert [t.name for t in study.trials] == [
+        "ddqn-her-Empty-5x5-q.lr=0.0003-s0",
+        "ddqn-her-Empty-5x5-q.lr=0.0003-s1",
+        "ddqn-her-Empty-5x5-q.lr=0.001-s0",
+        "ddqn-her-Empty-5x5-q.lr=0.001-s1",
+    ]
+    assert study.trials[2].config().agent.q.lr == 0.001
+    assert study.trials[0].condition == "ddqn-her-Empty-5x5-q.lr=0.0003"
+    points = parse_study({**TINY, "grid": [{"agent.q.lr": 0.01}, {"agent.q.lr": 0.02, "agent.q.tau": 0.01}]})
+    assert len(points.trials) == 4 and points.trials[2].config().agent.q.tau == 0.01
+
+
+def test_every_bundled_study_parses():
+    for name in (
+        "main-comparison",
+        "main-comparison-quick",
+        "symmetry",
+        "low-learning-phase",
+        "flat-vs-round",
+        "radius",
+        "preliminary-samples",
+        "repetitions",
+        "low-horizon",
+        "high-horizon",
+    ):
+        assert load_study(name).trials
+
+
+@pytest.mark.parametrize(
+    "change,message",
+    [
+        ({"colour": "red"}, "unknown study key 'colour'"),
+        ({"algos": ["ppo"]}, "unknown algorithm 'ppo'"),
+        ({"envs": ["Mars-9x9"]}, "unknown world"),
+        ({"algos": []}, "empty grid"),
+        ({"grid": {"agent.q.lr": []}}, "non-empty lists"),
+        ({"set": {"agent.q.nope": 1}}, "unknown config key 'agent.q.nope'"),
+    ],
+)
+def test_bad_study_files_are_refused_before_anything_runs(tmp_path, capsys, change, message):
+    path = write_study(tmp_path, {**TINY, **change})
+    assert main(["study", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_tiny_study_same_results_on_local_and_ray_backends(tmp_path):
+    pytest.importorskip("ray")
+    study = parse_study(TINY)
+    local, ray_dir = tmp_path / "local", tmp_path / "ray"
+    run_trials(study.trials, local, backend="local", workers=2)
+    run_trials(study.trials, ray_dir, backend="ray", workers=2)
+    for trial in study.trials:
+        a, b = trial_dir(local, trial), trial_dir(ray_dir, trial)
+        assert metrics_without_wall(a) == metrics_without_wall(b)
+        ta, tb = (json.loads((d / "test.json").read_text()) for d in (a, b))
+        assert {k: v for k, v in ta.items() if "wall" not in k} == {k: v for k, v in tb.items() if "wall" not in k}
+
+
+def test_resume_skips_finished_trials_and_isolates_a_failure(tmp_path):
+    maze = tmp_path / "maze.txt"
+    maze.write_text(".....\n.....\n.....\n")
+    spec = {**TINY, "envs": ["Empty-5x5", str(maze)], "seeds": 1, "grid": {"agent.q.lr": [0.0003]}}
+    study = parse_study(spec)
+    out = tmp_path / "study"
+    first = run_trials(study.trials[:1], out, workers=1)
+    assert [r["status"] for r in first] == ["finished"]
+    maze.unlink()  # valid when the study was checked, gone when its trial runs: that trial fails
+    half = trial_dir(out, study.trials[0])
+    records = {r["name"]: r for r in run_trials(study.trials, out, workers=2)}
+    assert records[study.trials[0].name]["status"] == "skipped"
+    failed = records[study.trials[1].name]
+    assert failed["status"] == "failed" and "maze.txt" in failed["error"]
+    assert (trial_dir(out, study.trials[1]) / "error.txt").is_file()
+    # an interrupted trial (a checkpoint, no test) is resumed, not restarted
+    (half / "test.json").unlink()
+    shutil.rmtree(half / "checkpoints")
+    again = {r["name"]: r for r in run_trials(study.trials[:1], out, workers=1)}
+    assert again[study.trials[0].name]["status"] == "resumed"
+
+
+def test_study_command_writes_the_report(tmp_path, capsys):
+    path = write_study(
+        tmp_path,
+        {
+            **TINY,
+            "seeds": 1,
+            "grid": {"agent.q.lr": [0.0003, 0.001]},
+            "thesis": {"ddqn-her-Empty-5x5-q.lr=0.001": "a thesis figure"},
+        },
+    )
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--workers", "2"]) == 0
+    report = (out / "report.md").read_text()
+    assert "ddqn-her-Empty-5x5-q.lr=0.001" in report and "a thesis figure" in report
+    assert "P(row > column)" in report and (out / "figures" / "learning-curves.png").is_file()
+    assert main(["report", str(out), "--out", str(tmp_path / "results.md")]) == 0
+    assert (tmp_path / "results.md").read_text() == study_report(out)
+
+
+def test_interval_estimates_on_fixed_data():
+    est = interval_estimates({"a": np.array([0.0, 0.5, 0.6, 1.0]), "b": np.array([0.3, 0.3, 0.3])})
+    assert est["a"]["mean"] == pytest.approx(0.525)
+    assert est["a"]["iqm"] == pytest.approx(0.55)  # the middle two of four runs
+    lo, hi = est["a"]["mean_ci"]
+    assert 0.0 <= lo < 0.525 < hi <= 1.0
+    assert est["b"]["mean"] == pytest.approx(0.3) and est["b"]["mean_ci"] == pytest.approx((0.3, 0.3))
+
+
+def test_probability_of_improvement_on_fixed_data():
+    probs = improvement_probabilities({"x": np.array([3.0, 5.0]), "y": np.array([1.0, 4.0]), "z": np.array([3.0, 5.0])})
+    assert probs[("x", "y")][0] == pytest.approx(0.75)  # 3 of the 4 pairs favour x
+    assert probs[("y", "x")][0] == pytest.approx(0.25)
+    assert probs[("x", "z")][0] == pytest.approx(0.5)  # identical runs
+
+
+def test_unknown_backend_is_refused(tmp_path):
+    with pytest.raises(UsageError, match="unknown backend"):
+        run_trials(parse_study(TINY).trials, tmp_path, backend="slurm")
