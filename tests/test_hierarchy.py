@@ -187,3 +187,9 @@ def test_rcvl_config_validation():
         RCVLConfig(radius=0).validate()
     with pytest.raises(ValueError, match="goal_mode"):
         RCVLConfig(goal_mode="position").validate()
+
+
+def test_mc_step_costs_count_primitive_steps():
+    t = mc_tuples([11, 22, 33], "thesis", costs=[0, 5, 12])
+    got = sorted(zip(t["state"].tolist(), t["action"].tolist(), t["reward"].tolist(), t["goal"].tolist()))
+    assert got == sorted([(11, 22, -5.0, 22), (11, 22, -12.0, 33), (22, 33, -7.0, 33)])

@@ -54,6 +54,10 @@ class HierarchyConfig:
         high_horizon: H_h, the most proposals per episode and the penalty (Table A.2: 15).
         mc_variant: ``"thesis"`` (§4.3.3's worked example) or ``"original"`` (no tuples for goals
             one run away).
+        high_reward: What a high-level tuple costs: ``"runs"``, minus the number of low runs
+            between state and goal (thesis §4.3.3), or ``"steps"``, minus the primitive steps they
+            took (ours: the high level then optimises path length directly). Penalties are -H_h
+            runs or -max_steps steps.
         low_learning: Whether the low level learns during training (thesis §5.2.2: always).
         goal_mode: ``"pose"`` (3-D goals, the thesis) or ``"position"`` (the original LRGP).
     """
@@ -66,6 +70,7 @@ class HierarchyConfig:
     low_horizon_unit: HorizonUnit = "forward"
     high_horizon: int = 15
     mc_variant: str = "thesis"
+    high_reward: str = "runs"
     low_learning: bool = True
     goal_mode: str = "pose"
 
@@ -80,6 +85,8 @@ class HierarchyConfig:
             )
         if self.low_horizon_unit not in HORIZON_UNITS:
             raise ValueError(f"low_horizon_unit must be one of {', '.join(HORIZON_UNITS)}")
+        if self.high_reward not in ("runs", "steps"):
+            raise ValueError(f"high_reward must be 'runs' or 'steps', got {self.high_reward!r}")
         if self.mc_variant not in MC_VARIANTS:
             raise ValueError(f"mc_variant must be one of {', '.join(MC_VARIANTS)}, got {self.mc_variant!r}")
 
@@ -96,6 +103,7 @@ class EpisodeRecord:
     low_successes: int
     solution: list[int]  # start, then the end of every low run (Alg. 4 l. 30)
     chain: list[int]  # start, then the end of every low run that moved: the high-level steps
+    chain_steps: list[int]  # primitive steps taken when each chain state was reached
     low_states: list[int]
     low_actions: list[int]
     low_next: list[int]
@@ -140,7 +148,8 @@ class GoalStackHierarchy(Algorithm):
         """Algorithm 4 l. 36-37: relabel the episode into the replay buffers."""
         cfg = self.cfg
         g_of = self.world.goal_of_pose
-        tuples = mc_tuples(record.chain, cfg.mc_variant)
+        costs = record.chain_steps if cfg.high_reward == "steps" else None
+        tuples = mc_tuples(record.chain, cfg.mc_variant, costs)
         if tuples is not None:
             rewards = self.high_rewards(tuples)
             self.high.store(
@@ -153,7 +162,8 @@ class GoalStackHierarchy(Algorithm):
             )
         if record.penalties:
             s, a, t = (np.array(x, dtype=np.int64) for x in zip(*record.penalties))
-            self.high.store(s, a, np.full(len(s), -float(cfg.high_horizon), np.float32), s, t, np.ones(len(s), bool))
+            penalty = -float(self.world.max_steps if cfg.high_reward == "steps" else cfg.high_horizon)
+            self.high.store(s, a, np.full(len(s), penalty, np.float32), s, t, np.ones(len(s), bool))
         self.store_low(record.low_states, record.low_actions, record.low_next, record.low_goals)
 
     def store_low(self, states, actions, nexts, goals) -> None:
@@ -175,7 +185,7 @@ class GoalStackHierarchy(Algorithm):
         cfg, world = self.cfg, self.world
         rng = self.rngs["explore"] if train else None
         s = start
-        solution, chain = [s], [s]  # l. 6
+        solution, chain, chain_steps = [s], [s], [0]  # l. 6
         stack = [goal]  # l. 7
         proposals = steps = low_runs = low_successes = 0
         low_states, low_actions, low_next, low_goals, penalties = [], [], [], [], []
@@ -224,6 +234,7 @@ class GoalStackHierarchy(Algorithm):
             solution.append(end)  # l. 30
             if end != s:
                 chain.append(end)
+                chain_steps.append(steps)
             elif not train:
                 failure = STUCK
             while stack and self._goal_of[end] == stack[-1]:  # l. 25-26
@@ -247,6 +258,7 @@ class GoalStackHierarchy(Algorithm):
             low_successes=low_successes,
             solution=solution,
             chain=chain,
+            chain_steps=chain_steps,
             low_states=low_states,
             low_actions=low_actions,
             low_next=low_next,

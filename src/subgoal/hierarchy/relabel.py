@@ -43,16 +43,25 @@ def mc_indices(n_states: int, variant: str) -> tuple[np.ndarray, np.ndarray, np.
     return out
 
 
-def mc_tuples(chain, variant: str) -> dict[str, np.ndarray] | None:
-    """High-level tuples of one chain: state, action (subgoal), reward, next_state, goal, done."""
+def mc_tuples(chain, variant: str, costs=None) -> dict[str, np.ndarray] | None:
+    """High-level tuples of one chain: state, action (subgoal), reward, next_state, goal, done.
+
+    The reward is minus the number of low runs from state to goal, or, with ``costs``
+    (the cumulative cost at each chain state, e.g. primitive steps), minus the cost between them.
+    """
     chain = np.asarray(chain, dtype=np.int64)
     a, c, b = mc_indices(len(chain), variant)
     if len(a) == 0:
         return None
+    if costs is None:
+        reward = -(b - a).astype(np.float32)
+    else:
+        costs = np.asarray(costs, dtype=np.float32)
+        reward = -(costs[b] - costs[a])
     return {
         "state": chain[a],
         "action": chain[c],
-        "reward": -(b - a).astype(np.float32),
+        "reward": reward,
         "next_state": chain[a + 1],
         "goal": chain[b],
         "done": np.ones(len(a), dtype=bool),
