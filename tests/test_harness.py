@@ -16,7 +16,7 @@ from subgoal.errors import CheckpointError, UsageError
 from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint
 from subgoal.experiments.config import parse_set
 from subgoal.experiments.setup import resolve_config
-from subgoal.experiments.trainer import Trainer
+from subgoal.experiments.trainer import RESULT_KEYS, Trainer
 
 
 def test_config_resolution_order_and_saved_config(tmp_path):
@@ -53,20 +53,7 @@ def test_same_seed_same_metrics_and_different_seed_differs(tmp_path):
     assert metrics_without_wall(a) == metrics_without_wall(b)
     assert metrics_without_wall(a) != metrics_without_wall(c)
     ta, tb = (json.loads((r / "test.json").read_text()) for r in (a, b))
-    for key in (
-        "algo",
-        "env",
-        "seed",
-        "episodes_trained",
-        "test_episodes",
-        "success_rate",
-        "mean_steps",
-        "mean_steps_success",
-        "optimal_mean_steps",
-        "steps_over_optimal",
-        "wall_seconds",
-        "env_steps",
-    ):
+    for key in RESULT_KEYS:
         assert key in ta
     assert {k: v for k, v in ta.items() if "wall" not in k} == {k: v for k, v in tb.items() if "wall" not in k}
 

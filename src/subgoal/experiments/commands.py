@@ -45,25 +45,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def print_result(result: dict) -> None:
-    keys = [
-        "algo",
-        "env",
-        "seed",
-        "episodes_trained",
-        "test_episodes",
-        "success_rate",
-        "mean_steps",
-        "mean_steps_success",
-        "optimal_mean_steps",
-        "steps_over_optimal",
-        "subgoals_per_episode",
-        "low_success",
-        "fail_timeout",
-        "fail_proposals",
-        "fail_stuck",
-        "wall_seconds",
-        "env_steps",
-    ]
+    from subgoal.experiments.trainer import RESULT_KEYS
+
+    extra = ["subgoals_per_episode", "low_success", "fail_timeout", "fail_proposals", "fail_stuck"]
+    keys = RESULT_KEYS[:-2] + extra + RESULT_KEYS[-2:]
     width = max(len(k) for k in keys)
     for key in keys:
         if key in result:

@@ -51,6 +51,23 @@ METRIC_COLUMNS = [
 ]
 
 
+# The fields every test.json carries (hierarchies add subgoals_per_episode and low_success).
+RESULT_KEYS = [
+    "algo",
+    "env",
+    "seed",
+    "episodes_trained",
+    "test_episodes",
+    "success_rate",
+    "mean_steps",
+    "mean_steps_success",
+    "optimal_mean_steps",
+    "steps_over_optimal",
+    "wall_seconds",
+    "env_steps",
+]
+
+
 def make_world(cfg: TrainConfig) -> World:
     return World(resolve_layout(cfg.env), cfg.agent.goal_mode, cfg.protocol.max_episode_steps)
 

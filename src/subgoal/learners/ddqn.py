@@ -13,7 +13,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from subgoal.learners.networks import ENCODINGS, Encoder, EncodingName, mlp
+from subgoal.learners.networks import Encoder, EncodingName, mlp, validate_learner
 from subgoal.learners.replay import ReplayBuffer
 from subgoal.worlds.core import N_ACTIONS, World
 
@@ -47,21 +47,7 @@ class DDQNConfig:
     updates_per_episode: int = 5
 
     def validate(self, prefix: str = "") -> None:
-        if not self.hidden or any(int(h) <= 0 for h in self.hidden):
-            raise ValueError(f"{prefix}hidden must be positive widths, got {self.hidden}")
-        if self.encoding not in ENCODINGS:
-            raise ValueError(f"{prefix}encoding must be one of {', '.join(ENCODINGS)}, got {self.encoding!r}")
-        if self.lr <= 0:
-            raise ValueError(f"{prefix}lr must be positive, got {self.lr}")
-        if not 0.0 <= self.gamma <= 1.0:
-            raise ValueError(f"{prefix}gamma must lie in [0, 1], got {self.gamma}")
-        if not 0.0 < self.tau <= 1.0:
-            raise ValueError(f"{prefix}tau must lie in (0, 1], got {self.tau}")
-        for name in ("buffer_size", "batch_size"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{prefix}{name} must be positive, got {getattr(self, name)}")
-        if self.updates_per_episode < 0:
-            raise ValueError(f"{prefix}updates_per_episode must be >= 0, got {self.updates_per_episode}")
+        validate_learner(self, prefix)
 
 
 TRANSITION_FIELDS = {

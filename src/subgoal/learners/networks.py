@@ -19,6 +19,23 @@ EncodingName = Literal["raw", "onehot"]
 ENCODINGS: tuple[str, ...] = ("raw", "onehot")
 
 
+def validate_learner(cfg, prefix: str) -> None:
+    """Checks shared by the learner configs: widths, encoding, optimiser, discount, replay."""
+    if not cfg.hidden or any(int(h) <= 0 for h in cfg.hidden):
+        raise ValueError(f"{prefix}hidden must be positive widths, got {cfg.hidden}")
+    if cfg.encoding not in ENCODINGS:
+        raise ValueError(f"{prefix}encoding must be one of {', '.join(ENCODINGS)}, got {cfg.encoding!r}")
+    for name in ("lr", "buffer_size", "batch_size"):
+        if getattr(cfg, name) <= 0:
+            raise ValueError(f"{prefix}{name} must be positive, got {getattr(cfg, name)}")
+    if not 0.0 <= cfg.gamma <= 1.0:
+        raise ValueError(f"{prefix}gamma must lie in [0, 1], got {cfg.gamma}")
+    if not 0.0 < cfg.tau <= 1.0:
+        raise ValueError(f"{prefix}tau must lie in (0, 1], got {cfg.tau}")
+    if cfg.updates_per_episode < 0:
+        raise ValueError(f"{prefix}updates_per_episode must be >= 0, got {cfg.updates_per_episode}")
+
+
 def mlp(n_in: int, hidden: tuple[int, ...], n_out: int) -> nn.Sequential:
     """Linear -> ReLU for every hidden layer, then a final Linear."""
     layers: list[nn.Module] = []

@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from subgoal.learners.networks import ENCODINGS, Encoder, EncodingName, mlp
+from subgoal.learners.networks import Encoder, EncodingName, mlp, validate_learner
 from subgoal.learners.replay import ReplayBuffer
 from subgoal.worlds.core import N_DIRS, World
 
@@ -57,19 +57,11 @@ class SACConfig:
     policy_every: int = 1
 
     def validate(self, prefix: str = "high.") -> None:
-        if not self.hidden or any(int(h) <= 0 for h in self.hidden):
-            raise ValueError(f"{prefix}hidden must be positive widths, got {self.hidden}")
-        if self.encoding not in ENCODINGS:
-            raise ValueError(f"{prefix}encoding must be one of {', '.join(ENCODINGS)}, got {self.encoding!r}")
-        for name in ("lr", "buffer_size", "batch_size"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{prefix}{name} must be positive, got {getattr(self, name)}")
+        validate_learner(self, prefix)
         if self.alpha < 0:
             raise ValueError(f"{prefix}alpha must be >= 0, got {self.alpha}")
-        if not 0.0 <= self.gamma <= 1.0 or not 0.0 < self.tau <= 1.0:
-            raise ValueError(f"{prefix}gamma must lie in [0, 1] and tau in (0, 1]")
-        if self.updates_per_episode < 0 or self.policy_every <= 0:
-            raise ValueError(f"{prefix}updates_per_episode must be >= 0 and policy_every > 0")
+        if self.policy_every <= 0:
+            raise ValueError(f"{prefix}policy_every must be positive, got {self.policy_every}")
 
 
 HIGH_FIELDS = {
