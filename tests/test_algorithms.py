@@ -69,3 +69,21 @@ def test_hierarchy_resume_matches_an_uninterrupted_run(tmp_path, algo, monkeypat
     assert not (out / "test.json").exists()
     assert main(["train", "--resume", str(out), "--quiet"]) == 0
     assert metrics_without_wall(out) == metrics_without_wall(reference)
+
+
+@pytest.mark.parametrize("algo", ["lrgp", "rcrl"])
+def test_evaluation_cadence_never_changes_training(tmp_path, algo):
+    """Tests draw from their own stream (LRGP's and RCRL's noisy re-proposals included)."""
+    often = train(tmp_path, "often", algo=algo, env="FourRooms-5x5", episodes=100)
+    rare = train(
+        tmp_path,
+        "rare",
+        algo=algo,
+        env="FourRooms-5x5",
+        episodes=100,
+        extra=["--set", "protocol.eval_every=50", "--set", "protocol.checkpoint_every=50"],
+    )
+    a, b = (json.loads((r / "test.json").read_text()) for r in (often, rare))
+    assert {k: v for k, v in a.items() if "wall" not in k and k != "success_last_500_eval"} == {
+        k: v for k, v in b.items() if "wall" not in k and k != "success_last_500_eval"
+    }

@@ -139,7 +139,8 @@ def test_goal_stack_pops_in_order_and_penalises_illegal_proposals():
     assert rec.penalties == [(start, int(algo.high.grid_ids([start])[0]), goal)]
     stacks = [tuple(st) for _, st in rec.frames]
     assert stacks[0] == () and (goal, sg1) in stacks and stacks[-1] == ()
-    assert rec.chain == [start, sg2, sg1, goal]  # the high-level states
+    assert rec.chains[0].states == [start, sg2, sg1, goal]  # the high-level states
+    assert rec.chains[0].costs == [0, 4, 8, 12]
     assert rec.steps == 12  # optimal: 12 forward moves in three runs of 4
 
 

@@ -9,6 +9,7 @@ from typing import Any
 from subgoal.algorithms.base import Algorithm
 from subgoal.algorithms.flat import FlatConfig, FlatDDQN
 from subgoal.algorithms.lrgp import LRGP, LRGPConfig
+from subgoal.algorithms.rcrl import RCRL, RCRLConfig
 from subgoal.algorithms.rcvl import RCVL, RCVLConfig
 from subgoal.learners.her import HERConfig
 from subgoal.worlds.core import World
@@ -85,6 +86,12 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
             "original": {**_HIER_ORIGINAL, "agent.candidate_q": "q1", "agent.exclude_current_cell": False},
         },
         "RCVL: subgoals chosen by value from a learned vicinity memory",
+    ),
+    "rcrl": AlgorithmEntry(
+        RCRL,
+        RCRLConfig,
+        {"default": {}, "thesis": _HIER_THESIS, "original": _HIER_ORIGINAL, "levelled": {"agent.levelled": True}},
+        "RCRL: proposed starting states, manual positioning, recursion folding back (--preset levelled: §6.1.2)",
     ),
 }
 

@@ -88,11 +88,14 @@ class Algorithm(ABC):
         """Run training episode ``episode`` (0-based) and learn from it."""
 
     @abstractmethod
-    def test(self, starts: np.ndarray, goals: np.ndarray) -> TestResults:
-        """Greedy episodes from the given start poses to the given goal ids; no learning."""
+    def test(self, starts: np.ndarray, goals: np.ndarray, rng: np.random.Generator) -> TestResults:
+        """Greedy episodes from the given start poses to the given goal ids; no learning.
+
+        ``rng`` is the evaluation's own stream, for any randomness a test needs (LRGP's noisy
+        re-proposals): a test never draws from the training streams."""
 
     @abstractmethod
-    def trace(self, start: int, goal: int) -> Trace:
+    def trace(self, start: int, goal: int, rng: np.random.Generator) -> Trace:
         """One greedy episode recorded step by step."""
 
     def exploration(self, episode: int) -> float:

@@ -93,7 +93,7 @@ class FlatDDQN(Algorithm):
         stats = self.q.update()
         return EpisodeStats(success=success, steps=len(actions), extra={"loss": stats.loss, "q_mean": stats.q_mean})
 
-    def test(self, starts: np.ndarray, goals: np.ndarray) -> TestResults:
+    def test(self, starts: np.ndarray, goals: np.ndarray, rng: np.random.Generator) -> TestResults:
         world = self.world
         n = len(starts)
         poses = np.asarray(starts, dtype=np.int64).copy()
@@ -113,7 +113,7 @@ class FlatDDQN(Algorithm):
         failure = np.where(success, SUCCESS, TIMEOUT)
         return TestResults(steps=steps, success=success, failure=failure)
 
-    def trace(self, start: int, goal: int) -> Trace:
+    def trace(self, start: int, goal: int, rng: np.random.Generator) -> Trace:
         greedy = self.q.greedy_table(goal)
         poses, pose = [start], start
         for _ in range(self.world.max_steps):

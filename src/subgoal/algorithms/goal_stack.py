@@ -92,6 +92,19 @@ class HierarchyConfig:
 
 
 @dataclass
+class HighChain:
+    """High-level states visited in sequence and the cumulative primitive steps at each.
+
+    ``starts`` (one per run), when given, are the states the runs began from, for chains whose
+    runs do not join end to start (RCRL's repositioning); by default run k starts at state k.
+    """
+
+    states: list[int]
+    costs: list[int]
+    starts: list[int] | None = None
+
+
+@dataclass
 class EpisodeRecord:
     """What one hierarchical episode did, for learning and for the logs."""
 
@@ -102,14 +115,14 @@ class EpisodeRecord:
     low_runs: int
     low_successes: int
     solution: list[int]  # start, then the end of every low run (Alg. 4 l. 30)
-    chain: list[int]  # start, then the end of every low run that moved: the high-level steps
-    chain_steps: list[int]  # primitive steps taken when each chain state was reached
+    chains: list[HighChain]  # the high-level steps to relabel (Algorithm 4: one chain per episode)
     low_states: list[int]
     low_actions: list[int]
     low_next: list[int]
     low_goals: list[int]
     penalties: list[tuple[int, int, int]]  # (state, subgoal, target) of illegal proposals
     frames: list[tuple[int, list[int]]] | None = None
+    low_pieces: list[int] | None = None  # where continuous pieces of low transitions begin (RCRL)
 
 
 class GoalStackHierarchy(Algorithm):
@@ -129,7 +142,8 @@ class GoalStackHierarchy(Algorithm):
     def propose(self, state: int, target: int, final_goal: int, train: bool, memo: dict) -> tuple[int, int]:
         """``(subgoal id or -1 on a wall, grid action id)`` for ``target`` from ``state``.
 
-        ``memo`` lives for one episode (e.g. LRGP's noisy re-proposal)."""
+        ``memo`` lives for one episode (e.g. LRGP's noisy re-proposal); at test time
+        ``memo["rng"]`` is the evaluation's random stream."""
 
     def is_legal(self, state: int, subgoal: int, target: int, explore: bool) -> bool:
         """Thesis §4.3.3: a proposal on the cell of the current state or target is worthless.
@@ -148,14 +162,15 @@ class GoalStackHierarchy(Algorithm):
         """Algorithm 4 l. 36-37: relabel the episode into the replay buffers."""
         cfg = self.cfg
         g_of = self.world.goal_of_pose
-        costs = record.chain_steps if cfg.high_reward == "steps" else None
-        tuples = mc_tuples(record.chain, cfg.mc_variant, costs)
-        if tuples is not None:
-            rewards = self.high_rewards(tuples)
+        for chain in record.chains:
+            costs = chain.costs if cfg.high_reward == "steps" else None
+            tuples = mc_tuples(chain.states, cfg.mc_variant, costs, chain.starts)
+            if tuples is None:
+                continue
             self.high.store(
                 tuples["state"],
                 self.high.grid_ids(g_of(tuples["action"])),
-                rewards,
+                self.high_rewards(tuples),
                 tuples["next_state"],
                 g_of(tuples["goal"]),
                 tuples["done"],
@@ -164,7 +179,11 @@ class GoalStackHierarchy(Algorithm):
             s, a, t = (np.array(x, dtype=np.int64) for x in zip(*record.penalties))
             penalty = -float(self.world.max_steps if cfg.high_reward == "steps" else cfg.high_horizon)
             self.high.store(s, a, np.full(len(s), penalty, np.float32), s, t, np.ones(len(s), bool))
-        self.store_low(record.low_states, record.low_actions, record.low_next, record.low_goals)
+        pieces = record.low_pieces or [0]
+        for lo, hi in zip(pieces, pieces[1:] + [len(record.low_states)]):
+            self.store_low(
+                record.low_states[lo:hi], record.low_actions[lo:hi], record.low_next[lo:hi], record.low_goals[lo:hi]
+            )
 
     def store_low(self, states, actions, nexts, goals) -> None:
         """Low transitions of one episode (or acquisition sample) and their hindsight copies."""
@@ -181,7 +200,9 @@ class GoalStackHierarchy(Algorithm):
             self.low.store(states[i], actions[i], her["reward"], nexts[i], her["goal"], her["done"])
 
     # --- Algorithm 4 ---------------------------------------------------------------------------
-    def run_episode(self, start: int, goal: int, eps: float, train: bool, record_frames: bool = False):
+    def run_episode(
+        self, start: int, goal: int, eps: float, train: bool, record_frames: bool = False, test_rng=None
+    ) -> EpisodeRecord:
         cfg, world = self.cfg, self.world
         rng = self.rngs["explore"] if train else None
         s = start
@@ -190,7 +211,7 @@ class GoalStackHierarchy(Algorithm):
         proposals = steps = low_runs = low_successes = 0
         low_states, low_actions, low_next, low_goals, penalties = [], [], [], [], []
         frames = [(s, [])] if record_frames else None
-        memo: dict = {}
+        memo: dict = {"rng": test_rng}
         failure = SUCCESS
         while True:
             target = stack[-1]  # l. 9
@@ -257,8 +278,7 @@ class GoalStackHierarchy(Algorithm):
             low_runs=low_runs,
             low_successes=low_successes,
             solution=solution,
-            chain=chain,
-            chain_steps=chain_steps,
+            chains=[HighChain(chain, chain_steps)],
             low_states=low_states,
             low_actions=low_actions,
             low_next=low_next,
@@ -282,8 +302,8 @@ class GoalStackHierarchy(Algorithm):
     def exploration(self, episode: int) -> float:
         return self.cfg.epsilon(episode)
 
-    def test(self, starts: np.ndarray, goals: np.ndarray) -> TestResults:
-        records = [self.run_episode(int(s), int(g), 0.0, train=False) for s, g in zip(starts, goals)]
+    def test(self, starts: np.ndarray, goals: np.ndarray, rng: np.random.Generator) -> TestResults:
+        records = [self.run_episode(int(s), int(g), 0.0, train=False, test_rng=rng) for s, g in zip(starts, goals)]
         return TestResults(
             steps=np.array([r.steps for r in records]),
             success=np.array([r.success for r in records]),
@@ -293,8 +313,8 @@ class GoalStackHierarchy(Algorithm):
             low_successes=sum(r.low_successes for r in records),
         )
 
-    def trace(self, start: int, goal: int) -> Trace:
-        record = self.run_episode(start, goal, 0.0, train=False, record_frames=True)
+    def trace(self, start: int, goal: int, rng: np.random.Generator) -> Trace:
+        record = self.run_episode(start, goal, 0.0, train=False, record_frames=True, test_rng=rng)
         poses = [p for p, _ in record.frames]
         stacks = [st for _, st in record.frames]
         return Trace(goal=goal, poses=poses, stacks=stacks, success=record.success, solution=record.solution)

@@ -35,7 +35,7 @@ class LRGP(GoalStackHierarchy):
     def propose(self, state, target, final_goal, train, memo):
         noise = None
         if not train and memo.pop("refused", False):
-            noise = self.rngs["high"].integers(-1, 2, size=self.high.n_act)
+            noise = memo["rng"].integers(-1, 2, size=self.high.n_act)
         subgoal, action = self.high.propose(state, target, deterministic=not train, noise=noise)
         if not train and (subgoal < 0 or not self.allowed[subgoal]):
             memo["refused"] = True

@@ -21,7 +21,7 @@ def evaluate(algo: Algorithm, world: World, oracle: Oracle, rng: np.random.Gener
     divided by that episode's optimal steps.
     """
     starts, goals = world.sample_start_goal(rng, n)
-    res = algo.test(starts, goals)
+    res = algo.test(starts, goals, rng)
     optimal = oracle.steps(starts, goals)
     ok = res.success
     metrics = {

@@ -34,7 +34,7 @@ def render_target(target: str, out: Path | None, episodes: int = 1, seed: int = 
         renderer = Renderer(world.layout.walls)
         for k in range(episodes):
             start, goal = world.sample_start_goal(rng)
-            trace = algo.trace(start, goal)
+            trace = algo.trace(start, goal, rng)
             frames = _frames(world, trace, renderer)
             gif = folder / f"episode-{k}.gif"
             save_gif(frames, gif)

@@ -43,23 +43,25 @@ def mc_indices(n_states: int, variant: str) -> tuple[np.ndarray, np.ndarray, np.
     return out
 
 
-def mc_tuples(chain, variant: str, costs=None) -> dict[str, np.ndarray] | None:
+def mc_tuples(chain, variant: str, costs=None, starts=None) -> dict[str, np.ndarray] | None:
     """High-level tuples of one chain: state, action (subgoal), reward, next_state, goal, done.
 
     The reward is minus the number of low runs from state to goal, or, with ``costs``
     (the cumulative cost at each chain state, e.g. primitive steps), minus the cost between them.
+    ``starts[k]``, if given, is where run k began (default ``chain[k]``): the tuple's state.
     """
     chain = np.asarray(chain, dtype=np.int64)
     a, c, b = mc_indices(len(chain), variant)
     if len(a) == 0:
         return None
+    state_of = chain if starts is None else np.append(np.asarray(starts, dtype=np.int64), chain[-1])
     if costs is None:
         reward = -(b - a).astype(np.float32)
     else:
         costs = np.asarray(costs, dtype=np.float32)
         reward = -(costs[b] - costs[a])
     return {
-        "state": chain[a],
+        "state": state_of[a],
         "action": chain[c],
         "reward": reward,
         "next_state": chain[a + 1],

@@ -1,0 +1,227 @@
+"""RCRL, Reverse Curriculum Recursive Learning (thesis §4.4, Algorithm 3), and the
+levelled repair the thesis proposes (§6.1.2).
+
+The high-level SAC actor proposes *starting states* between the current start
+(css) and the current goal (cgs); the agent is positioned on a proposed start
+by hand (the world's manual positioning), solves the last sub-trajectory first,
+and the recursion folds back towards the episode's start:
+
+    starting_states <- [g, s]; css, cgs <- list[1], list[0]                   (4-5)
+    loop:
+        if not (is_reachable(css, cgs) or explore):                          (7-8)
+            more than H_h proposals: fail                                    (9-11)
+            new <- propose(css, cgs), resampled (bounded) off walls and
+                   earlier proposals; illegal -> penalty                     (12)
+            insert new at index 1; roll out the accumulated experience     (13)
+            css, cgs <- list[1], list[0]; the agent is moved to css          (14)
+        else:
+            low run from css towards cgs                                     (16-29)
+            reached: pop cgs; css, cgs <- list[1], list[0] (move back)       (23-26)
+            not reached: the run's end becomes the current start
+            store the high-level step (css before, css after)                (30-31)
+            one element left: success                                        (32-34)
+    roll out the experience left at the end of the episode                   (37)
+
+Rolling out at every proposal breaks the high-level chain into pieces (the
+thesis's diagnosis of RCRL's failure, §6.1.1). With ``levelled=True`` each
+recursion depth keeps its own chain, continued when the recursion folds back
+to it, and every level is relabelled once, at the end of the episode.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from subgoal.algorithms.base import PROPOSALS, STUCK, SUCCESS, TIMEOUT
+from subgoal.algorithms.goal_stack import EpisodeRecord, GoalStackHierarchy, HierarchyConfig, HighChain
+from subgoal.hierarchy.low_run import run_low
+from subgoal.worlds.core import World
+
+
+@dataclass
+class RCRLConfig(HierarchyConfig):
+    """RCRL. Defaults: thesis Table A.1 unless noted.
+
+    Attributes:
+        levelled: The §6.1.2 repair: one continuous high-level chain per recursion depth.
+        max_resample: Proposals drawn again at most this often when they land on a wall or on an
+            earlier proposal (the original looped without bound).
+        require_allowed: Only visited states are legal proposals, with the epsilon override (the
+            original's filter; §6.1.1 suggests it).
+    """
+
+    levelled: bool = False
+    max_resample: int = 10
+    require_allowed: bool = True
+
+    def validate(self) -> None:
+        super().validate()
+        if self.max_resample < 0:
+            raise ValueError(f"max_resample must be >= 0, got {self.max_resample}")
+        if self.goal_mode != "pose":
+            raise ValueError("RCRL proposes 3-D starting states: goal_mode must be 'pose'")
+
+
+class RCRL(GoalStackHierarchy):
+    name = "rcrl"
+
+    def __init__(self, world: World, cfg: RCRLConfig, seed: int):
+        super().__init__(world, cfg, seed)
+        self.allowed = np.zeros(world.n_poses, dtype=bool)
+
+    def propose(self, state, target, final_goal, train, memo):
+        noise = None
+        if not train and memo.pop("refused", False):
+            noise = memo["rng"].integers(-1, 2, size=self.high.n_act)
+        subgoal, action = self.high.propose(state, target, deterministic=not train, noise=noise)
+        if not train and (subgoal < 0 or not self.allowed[subgoal]):
+            memo["refused"] = True
+        return subgoal, action
+
+    def _draw_start(self, css: int, cgs: int, train: bool, memo: dict, proposed: set) -> tuple[int, int]:
+        """A proposal off walls and off earlier proposals, drawn again at most ``max_resample`` times
+        (sampled in training; at test the deterministic proposal with integer noise)."""
+        subgoal, action = self.propose(css, cgs, cgs, train, memo)
+        for _ in range(self.cfg.max_resample):
+            if subgoal >= 0 and subgoal not in proposed:
+                break
+            memo["refused"] = True
+            subgoal, action = self.propose(css, cgs, cgs, train, memo)
+        return subgoal, action
+
+    def run_episode(self, start, goal, eps, train, record_frames=False, test_rng=None) -> EpisodeRecord:
+        cfg, world = self.cfg, self.world
+        rng = self.rngs["explore"] if train else None
+        starts = [goal, start]  # l. 4: index 0 the current goal, index 1 the current start
+        css, cgs = starts[1], starts[0]  # l. 5
+        proposed = {start, goal}
+        proposals = steps = low_runs = low_successes = 0
+        low_states, low_actions, low_next, low_goals, penalties = [], [], [], [], []
+        pieces = [0]  # the agent is moved by hand at every proposal and fold-back
+        solution, chains = [start], []
+        # High-level runs (start, end, steps before, steps after) not yet relabelled: one list per
+        # recursion depth (levelled), or a single accumulation restarted at every proposal.
+        levels: list[list[tuple[int, int, int, int]]] = [[]]
+        frames = [(css, [])] if record_frames else None
+        memo: dict = {"rng": test_rng}
+        failure = SUCCESS
+
+        def close(runs) -> None:
+            if runs:
+                chains.append(
+                    HighChain(
+                        [runs[0][0]] + [r[1] for r in runs], [runs[0][2]] + [r[3] for r in runs], [r[0] for r in runs]
+                    )
+                )
+
+        def moved_to(state: int) -> None:
+            if pieces[-1] != len(low_states):
+                pieces.append(len(low_states))
+            if frames is not None:
+                frames.append((state, list(starts[:-1])))
+
+        while True:
+            explore = train and rng.random() < eps
+            if not (self.reachable.contains(css, cgs) or explore):  # l. 7-8
+                proposals += 1
+                if proposals > cfg.high_horizon:  # l. 9-11
+                    failure = PROPOSALS
+                    break
+                new, action = self._draw_start(css, cgs, train, memo, proposed)  # l. 12
+                if train and not (self.is_legal(css, new, cgs, rng.random() < eps) and new not in proposed):
+                    penalties.append((css, action, cgs))
+                    continue
+                if new < 0:
+                    continue
+                proposed.add(new)
+                if cfg.levelled:
+                    levels.append([])  # a deeper sub-trajectory gets its own chain
+                else:
+                    close(levels.pop())  # l. 13: roll out, the accumulation restarts
+                    levels.append([])
+                starts.insert(1, new)
+                css, cgs = starts[1], starts[0]  # l. 14: the agent is moved to css
+                moved_to(css)
+                continue
+            run = run_low(
+                world,
+                self.low,
+                css,
+                cgs,
+                cfg.low_horizon,
+                cfg.low_horizon_unit,
+                world.max_steps - steps,
+                eps if train else 0.0,
+                rng,
+                self._goal_of,
+            )  # l. 16-29
+            low_runs += 1
+            low_successes += run.achieved
+            before = steps
+            steps += len(run.actions)
+            low_states += run.poses[:-1]
+            low_actions += run.actions
+            low_next += run.poses[1:]
+            low_goals += [cgs] * len(run.actions)
+            if train:
+                self.reachable.add_run(run.poses)
+                self.allowed[run.poses] = True
+            end = run.poses[-1]
+            solution.append(end)
+            if frames is not None:
+                frames += [(p, list(starts[:-1])) for p in run.poses[1:]]
+            if end != css:
+                levels[-1].append((css, end, before, steps))  # l. 30-31
+            elif not train:
+                failure = STUCK
+                break
+            if run.achieved:
+                starts.pop(0)  # l. 24: this sub-trajectory is solved
+                if cfg.levelled and len(levels) > 1:
+                    close(levels.pop())
+                if len(starts) == 1:  # l. 32-34
+                    break
+                css, cgs = starts[1], starts[0]  # l. 25: back to the older start
+                moved_to(css)
+            else:
+                starts[1] = css = end  # the next try starts where this run ended
+            if steps >= world.max_steps:
+                failure = TIMEOUT
+                break
+        for runs in levels:  # l. 37: what is left is relabelled now (the original skipped this)
+            close(runs)
+        success = len(starts) == 1
+        return EpisodeRecord(
+            success=success,
+            failure=SUCCESS if success else failure,
+            steps=steps,
+            proposals=proposals,
+            low_runs=low_runs,
+            low_successes=low_successes,
+            solution=solution,
+            chains=chains,
+            low_states=low_states,
+            low_actions=low_actions,
+            low_next=low_next,
+            low_goals=low_goals,
+            penalties=penalties,
+            frames=frames,
+            low_pieces=pieces,
+        )
+
+    def is_legal(self, state, subgoal, target, explore):
+        if not super().is_legal(state, subgoal, target, explore):
+            return False
+        return explore or not self.cfg.require_allowed or bool(self.allowed[subgoal])
+
+    def diagnostics(self):
+        return {**super().diagnostics(), "allowed": float(self.allowed.sum())}
+
+    def learner_state(self):
+        return {**super().learner_state(), "allowed": self.allowed}
+
+    def load_learner_state(self, state):
+        super().load_learner_state(state)
+        self.allowed[...] = state["allowed"]
