@@ -46,6 +46,38 @@ def mlp(n_in: int, hidden: tuple[int, ...], n_out: int) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+class EnsembleMLP(nn.Module):
+    """``k`` independent MLPs of one shape evaluated together with batched matrix products.
+
+    Each member is initialised as ``nn.Linear`` would initialise it; the output has shape
+    (k, batch, n_out). Twin critics run as one module: half the kernel launches, same maths.
+    """
+
+    def __init__(self, k: int, n_in: int, hidden: tuple[int, ...], n_out: int):
+        super().__init__()
+        widths = [n_in, *hidden, n_out]
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        for fan_in, fan_out in zip(widths[:-1], widths[1:]):
+            w = torch.empty(k, fan_in, fan_out)
+            b = torch.empty(k, 1, fan_out)
+            for i in range(k):
+                layer = nn.Linear(fan_in, fan_out)
+                w[i] = layer.weight.detach().T
+                b[i, 0] = layer.bias.detach()
+            self.weights.append(nn.Parameter(w))
+            self.biases.append(nn.Parameter(b))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h = x.unsqueeze(0).expand(len(self.weights[0]), -1, -1)
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            h = torch.baddbmm(b, h, w)
+            if i < last:
+                h = torch.relu(h)
+        return h
+
+
 def _pose_features(xyd: np.ndarray, world: World, encoding: EncodingName) -> np.ndarray:
     if encoding == "raw":
         # The original fed the integers as floats, unscaled.

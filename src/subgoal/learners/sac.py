@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from subgoal.learners.networks import Encoder, EncodingName, mlp, validate_learner
+from subgoal.learners.networks import Encoder, EncodingName, EnsembleMLP, mlp, validate_learner
 from subgoal.learners.replay import ReplayBuffer
 from subgoal.worlds.core import N_DIRS, World
 
@@ -122,8 +122,7 @@ class GoalSAC:
         sg_in = self.encoder.pose_dim + self.encoder.goal_dim
         hidden = tuple(cfg.hidden)
         self.actor = Actor(sg_in, hidden, self.n_act)
-        self.q1 = mlp(sg_in + self.n_act, hidden, 1)
-        self.q2 = mlp(sg_in + self.n_act, hidden, 1)
+        self.critics = EnsembleMLP(2, sg_in + self.n_act, hidden, 1)  # Q1 and Q2
         self.v = mlp(sg_in, hidden, 1)
         self.v_target = mlp(sg_in, hidden, 1)
         self.v_target.load_state_dict(self.v.state_dict())
@@ -132,7 +131,7 @@ class GoalSAC:
         def adamw(module):
             return torch.optim.AdamW(module.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
 
-        self.optimizers = {"actor": adamw(self.actor), "q1": adamw(self.q1), "q2": adamw(self.q2), "v": adamw(self.v)}
+        self.optimizers = {"actor": adamw(self.actor), "critics": adamw(self.critics), "v": adamw(self.v)}
         self.buffer = ReplayBuffer(cfg.buffer_size, HIGH_FIELDS)
         # Actions are stored as grid ids over the whole box, walls included, so that a
         # proposal onto a wall can be penalised like any other. The critics see the box
@@ -179,10 +178,9 @@ class GoalSAC:
         """
         actions = self.action_table[torch.from_numpy(self.grid_ids(subgoals))]
         x = torch.cat([self._sg(states, goals), actions], 1)
-        q1 = self.q1(x).squeeze(1)
+        q1, q2 = self.critics(x).squeeze(2)
         if which == "q1":
             return q1.numpy()
-        q2 = self.q2(x).squeeze(1)
         return (torch.minimum(q1, q2) if which == "min" else (q1 + q2) / 2).numpy()
 
     @torch.no_grad()
@@ -216,14 +214,11 @@ class GoalSAC:
                     self._sg(batch["next_state"], batch["goal"])
                 ).squeeze(1)
         sa = torch.cat([sg, action], 1)
-        q_loss = nn.functional.mse_loss(self.q1(sa).squeeze(1), q_target) + nn.functional.mse_loss(
-            self.q2(sa).squeeze(1), q_target
-        )
-        self.optimizers["q1"].zero_grad(set_to_none=True)
-        self.optimizers["q2"].zero_grad(set_to_none=True)
+        q = self.critics(sa).squeeze(2)  # (2, batch): both critics regress the same target
+        q_loss = 2 * nn.functional.mse_loss(q, q_target.expand_as(q))
+        self.optimizers["critics"].zero_grad(set_to_none=True)
         q_loss.backward()
-        self.optimizers["q1"].step()
-        self.optimizers["q2"].step()
+        self.optimizers["critics"].step()
         if update_policy:
             self._policy_step(sg)
         self.gradient_steps += 1
@@ -231,11 +226,10 @@ class GoalSAC:
 
     def _policy_step(self, sg: torch.Tensor) -> None:
         cfg = self.cfg
-        self.q1.requires_grad_(False)  # the actor's loss needs no critic weight gradients
-        self.q2.requires_grad_(False)
+        self.critics.requires_grad_(False)  # the actor's loss needs no critic weight gradients
         a, log_prob = self.actor(sg)
         sa_pi = torch.cat([sg, (a + 1) / 2], 1)  # the box point, scaled to [0, 1]
-        q_pi = torch.minimum(self.q1(sa_pi), self.q2(sa_pi)).squeeze(1)
+        q_pi = self.critics(sa_pi).squeeze(2).min(dim=0).values
         with torch.no_grad():
             v_target = q_pi - cfg.alpha * log_prob
         v_loss = nn.functional.mse_loss(self.v(sg).squeeze(1), v_target)
@@ -247,14 +241,13 @@ class GoalSAC:
         self.optimizers["actor"].zero_grad(set_to_none=True)
         actor_loss.backward()
         self.optimizers["actor"].step()
-        self.q1.requires_grad_(True)
-        self.q2.requires_grad_(True)
+        self.critics.requires_grad_(True)
         with torch.no_grad():
             torch._foreach_lerp_(self._vt_params, self._v_params, cfg.tau)
 
     # --- checkpointing ------------------------------------------------------------------
     def state_dict(self) -> dict:
-        nets = {n: getattr(self, n).state_dict() for n in ("actor", "q1", "q2", "v", "v_target")}
+        nets = {n: getattr(self, n).state_dict() for n in ("actor", "critics", "v", "v_target")}
         return {
             "nets": nets,
             "optimizers": {k: o.state_dict() for k, o in self.optimizers.items()},

@@ -1,0 +1,35 @@
+"""Networks and encodings."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from subgoal.learners.networks import Encoder, EnsembleMLP
+from subgoal.worlds import World, resolve_layout
+
+
+def test_ensemble_members_are_independent_mlps():
+    torch.manual_seed(0)
+    net = EnsembleMLP(2, 5, (8, 8), 1)
+    x = torch.randn(7, 5)
+    out = net(x)
+    assert out.shape == (2, 7, 1)
+    for k in range(2):
+        h = x
+        for i, (w, b) in enumerate(zip(net.weights, net.biases)):
+            h = h @ w[k] + b[k, 0]
+            if i < len(net.weights) - 1:
+                h = torch.relu(h)
+        assert torch.allclose(out[k], h, atol=1e-6)
+    assert not torch.equal(net.weights[0][0], net.weights[0][1])  # initialised independently
+
+
+def test_encodings():
+    world = World(resolve_layout("FourRooms-15x15"))
+    raw, onehot = Encoder(world, "raw"), Encoder(world, "onehot")
+    p = world.pose_id(14, 7 - 4, 3)
+    assert raw.states([p]).tolist() == [[14.0, 3.0, 3.0]]
+    assert np.allclose(onehot.states([p]).numpy(), [[1.0, 3 / 14, 0, 0, 0, 1]])
+    pos = Encoder(World(resolve_layout("FourRooms-15x15"), "position"), "onehot")
+    assert pos.goal_dim == 2 and pos.pose_dim == 6
