@@ -160,3 +160,14 @@ def test_probability_of_improvement_on_fixed_data():
 def test_unknown_backend_is_refused(tmp_path):
     with pytest.raises(UsageError, match="unknown backend"):
         run_trials(parse_study(TINY).trials, tmp_path, backend="slurm")
+
+
+def test_sample_efficiency_on_a_fixed_curve(tmp_path):
+    from subgoal.experiments.report import sample_efficiency
+
+    rows = [(50, 0.2), (100, 0.92), (150, 0.96), (200, 0.9), (250, 0.95), (300, 1.0)]
+    (tmp_path / "metrics.csv").write_text("episode,success_rate\n" + "".join(f"{e},{s}\n" for e, s in rows))
+    assert sample_efficiency(tmp_path) == (100, 250)
+    (tmp_path / "metrics.csv").write_text("episode,success_rate\n50,0.5\n100,0.94\n")
+    first, stays = sample_efficiency(tmp_path)
+    assert first == 100 and np.isnan(stays)

@@ -36,6 +36,24 @@ def _cell(values, rng, digits: int = 3) -> str:
     return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
+def sample_efficiency(run: Path, reach: float = 0.9, stay: float = 0.95) -> tuple[float, float]:
+    """The episode at which the evaluations first reach ``reach``, and the first episode from
+    which they stay at or above ``stay`` until the end (NaN when never)."""
+    import csv
+
+    path = Path(run) / "metrics.csv"
+    if not path.is_file():
+        return float("nan"), float("nan")
+    rows = [(int(r["episode"]), float(r["success_rate"])) for r in csv.DictReader(path.open())]
+    first = next((e for e, sr in rows if sr >= reach), float("nan"))
+    stays = float("nan")
+    for e, sr in reversed(rows):
+        if sr < stay:
+            break
+        stays = e
+    return first, stays
+
+
 def collect(runs: list[Path], test_file: str = "test.json") -> dict[tuple[str, str], list[dict]]:
     groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
     for run in runs:
@@ -43,6 +61,7 @@ def collect(runs: list[Path], test_file: str = "test.json") -> dict[tuple[str, s
         if not path.is_file():
             continue
         result = json.loads(path.read_text())
+        result["_first_reach"], result["_stays"] = sample_efficiency(run)
         groups[(result["algo"], Path(result["env"]).stem)].append(result)
     return groups
 
@@ -54,8 +73,8 @@ def table(runs: list[Path], test_file: str = "test.json") -> str:
     rng = np.random.default_rng(0)
     lines = [
         "| algorithm | world | seeds | episodes | test success | steps / optimal | mean steps (successes) "
-        "| optimal mean | subgoals | wall s / 1000 ep |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| optimal mean | subgoals | eval first >= 0.9 | eval >= 0.95 from | wall s / 1000 ep |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (algo, env), results in sorted(groups.items()):
         episodes = sorted({r["episodes_trained"] for r in results})
@@ -67,9 +86,14 @@ def table(runs: list[Path], test_file: str = "test.json") -> str:
             f"| {_cell([r['mean_steps_success'] for r in results], rng, 2)} "
             f"| {np.mean([r['optimal_mean_steps'] for r in results]):.3f} "
             f"| {_cell([r.get('subgoals_per_episode', float('nan')) for r in results], rng, 2)} "
+            f"| {_episodes([r['_first_reach'] for r in results])} | {_episodes([r['_stays'] for r in results])} "
             f"| {np.median(per_k):.1f} |"
         )
     return "\n".join(lines)
+
+
+def _episodes(values) -> str:
+    return ", ".join("never" if np.isnan(v) else str(int(v)) for v in values)
 
 
 def machine() -> str:

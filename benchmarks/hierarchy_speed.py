@@ -1,0 +1,75 @@
+"""Where a hierarchical training episode spends its time (RCVL, LRGP or RCRL).
+
+    python benchmarks/hierarchy_speed.py --algo rcvl --episodes 400 [--env FourRooms-15x15]
+
+Trains for a warm-up, then times ``--episodes`` training episodes with each part
+measured separately: the episode itself (acting, proposals, low runs), the
+end-of-episode relabelling (vicinity, Monte-Carlo tuples, hindsight), the
+low-level DDQN updates and the high-level SAC updates. Prints ms per episode,
+the share of each part and the implied seconds per 1000 episodes (evaluations
+excluded; they add about 1 ms per training episode).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import defaultdict
+
+import torch
+
+from subgoal.algorithms import build_algorithm
+from subgoal.experiments.setup import resolve_config
+from subgoal.experiments.trainer import make_world
+
+
+def timed(table: dict, name: str, fn):
+    def wrapper(*args, **kwargs):
+        tic = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            table[name] += time.perf_counter() - tic
+
+    return wrapper
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--algo", default="rcvl", choices=["rcvl", "lrgp", "rcrl"])
+    parser.add_argument("--env", default="FourRooms-15x15")
+    parser.add_argument("--episodes", type=int, default=400)
+    parser.add_argument("--warmup", type=int, default=300)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    cfg = resolve_config(args.algo, env=args.env)
+    algo = build_algorithm(args.algo, make_world(cfg), cfg.agent, 0)
+    for ep in range(args.warmup):
+        algo.train_episode(ep)
+    parts: dict[str, float] = defaultdict(float)
+    algo.run_episode = timed(parts, "episode (acting, proposals, low runs)", algo.run_episode)
+    algo.end_of_episode = timed(parts, "relabelling (vicinity, Monte Carlo, HER)", algo.end_of_episode)
+    algo.low.update = timed(parts, "low DDQN updates (5 x batch 256)", algo.low.update)
+    algo.high.update = timed(parts, "high SAC updates (5 critic, actor/V per policy_every)", algo.high.update)
+    steps = 0
+    tic = time.perf_counter()
+    for ep in range(args.warmup, args.warmup + args.episodes):
+        steps += algo.train_episode(ep).steps
+    total = time.perf_counter() - tic
+    per = 1000 * total / args.episodes
+    print(
+        f"{args.algo} on {args.env}: {args.episodes} episodes after {args.warmup} of warm-up, "
+        f"{steps / args.episodes:.1f} env steps per episode, 1 torch thread"
+    )
+    print(
+        f"{per:.1f} ms per training episode = {per:.0f} s per 1000 episodes "
+        f"({per * 25:.0f} s = {per * 25 / 60:.1f} min for 25k, evaluations excluded)"
+    )
+    for name, seconds in sorted(parts.items(), key=lambda kv: -kv[1]):
+        print(f"  {100 * seconds / total:5.1f}%  {1000 * seconds / args.episodes:6.2f} ms  {name}")
+    rest = total - sum(parts.values())
+    print(f"  {100 * rest / total:5.1f}%  {1000 * rest / args.episodes:6.2f} ms  other")
+
+
+if __name__ == "__main__":
+    main()
