@@ -194,3 +194,14 @@ def test_mc_step_costs_count_primitive_steps():
     t = mc_tuples([11, 22, 33], "thesis", costs=[0, 5, 12])
     got = sorted(zip(t["state"].tolist(), t["action"].tolist(), t["reward"].tolist(), t["goal"].tolist()))
     assert got == sorted([(11, 22, -5.0, 22), (11, 22, -12.0, 33), (22, 33, -7.0, 33)])
+
+
+def test_value_estimation_targets_replace_returns_where_the_critic_rates_the_detour_higher():
+    algo, world = make_rcvl(value_estimation=True)
+    tuples = mc_tuples([1, 2, 3], "thesis")  # (1,2,2), (2,3,3), (1,2,3): returns -1, -1, -2
+    algo.high.q_values = lambda s, a, g, which: np.array([-0.5, -3.0, -0.2])
+    algo.high.state_value = lambda s, g: np.array([-1.0, -1.0, 0.0])
+    # tuple 0: V < Q -> Q; tuples 1 and 2: V > Q -> the return
+    assert algo.high_rewards(tuples).tolist() == pytest.approx([-0.5, -1.0, -2.0])
+    plain, _ = make_rcvl()
+    assert plain.high_rewards(tuples).tolist() == [-1.0, -1.0, -2.0]
