@@ -205,3 +205,17 @@ def test_ddqn_her_learns_empty_5x5(tmp_path):
     result = json.loads((run / "test.json").read_text())
     assert result["success_rate"] >= 0.9
     assert result["steps_over_optimal"] <= 1.2
+
+
+def test_checkpoint_of_another_layout_is_refused(tmp_path, capsys):
+    run = train(tmp_path, "r", episodes=25)
+    ckpt = latest_checkpoint(run / "checkpoints")
+    meta = json.loads((ckpt / "state.json").read_text())
+    del meta["state"]["algorithm"]["learners"]["q"]["q_target"]
+    (ckpt / "state.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match="does not fit this ddqn-her"):
+        Trainer.load(run)
+    meta["identity"]["state_version"] = 0
+    (ckpt / "state.json").write_text(json.dumps(meta))
+    assert main(["eval", str(run)]) == 2
+    assert "state_version=0" in capsys.readouterr().err

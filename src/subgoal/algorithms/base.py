@@ -73,6 +73,8 @@ class Algorithm(ABC):
 
     name: ClassVar[str]
     hierarchical: ClassVar[bool] = False
+    # Bumped whenever the layout of ``state_dict`` changes; checkpoints of another layout are refused.
+    state_version: ClassVar[int] = 1
 
     def __init__(self, world: World, cfg: Any, seed: int):
         self.world = world

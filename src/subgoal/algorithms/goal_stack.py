@@ -129,6 +129,7 @@ class GoalStackHierarchy(Algorithm):
     """High-level SAC proposing subgoals onto a goal stack; goal-conditioned DDQN walking them."""
 
     hierarchical = True
+    state_version = 2  # 2: twin critics stored as one ensemble
 
     def __init__(self, world: World, cfg: HierarchyConfig, seed: int):
         super().__init__(world, cfg, seed)

@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from subgoal.algorithms import build_algorithm
-from subgoal.errors import UsageError
+from subgoal.errors import CheckpointError, UsageError
 from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from subgoal.experiments.config import TrainConfig, save_yaml
 from subgoal.experiments.evaluation import EVAL_STREAM, TEST_STREAM, evaluate
@@ -74,7 +74,10 @@ def make_world(cfg: TrainConfig) -> World:
 
 def identity(cfg: TrainConfig) -> dict:
     """What a checkpoint must match to be loaded into this run."""
-    return {"algo": cfg.algo, "env": cfg.env, "goal_mode": cfg.agent.goal_mode}
+    from subgoal.algorithms import algorithm_entry
+
+    version = algorithm_entry(cfg.algo).cls.state_version
+    return {"algo": cfg.algo, "env": cfg.env, "goal_mode": cfg.agent.goal_mode, "state_version": version}
 
 
 def is_run_dir(path: Path) -> bool:
@@ -143,7 +146,10 @@ class Trainer:
 
     def _restore(self, ckpt: Path) -> None:
         episode, state = load_checkpoint(ckpt, identity(self.cfg))
-        self.algo.load_state_dict(state["algorithm"])
+        try:
+            self.algo.load_state_dict(state["algorithm"])
+        except (KeyError, AttributeError, RuntimeError, ValueError, TypeError) as exc:
+            raise CheckpointError(f"checkpoint {str(ckpt)!r} does not fit this {self.cfg.algo} ({exc})") from None
         self.episode = episode
         self.env_steps = int(state["env_steps"])
         self.wall_seconds = float(state["wall_seconds"])
