@@ -84,6 +84,12 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from subgoal.experiments.report import machine, table
     from subgoal.experiments.study_report import study_report
 
+    if args.machine:
+        print(machine())
+        return 0
+    if not args.runs:
+        print("subgoal report: error: give a study directory or run directories", file=sys.stderr)
+        return 2
     if len(args.runs) == 1 and (args.runs[0] / "study.yaml").is_file():
         text = study_report(args.runs[0])
         (args.runs[0] / "report.md").write_text(text)
@@ -186,7 +192,8 @@ def add_experiment_commands(sub) -> None:
     p.set_defaults(func=_cmd_plot)
 
     p = sub.add_parser("report", help="aggregate a study directory, or a table of run directories")
-    p.add_argument("runs", type=Path, nargs="+", help="a study directory, or run directories")
+    p.add_argument("runs", type=Path, nargs="*", help="a study directory, or run directories")
+    p.add_argument("--machine", action="store_true", help="print the machine line the reports carry")
     p.add_argument("--test-file", default="test.json", help="runs: which test to report, e.g. test-ep25000.json")
     p.add_argument("--out", type=Path, help="study: also write the report here (e.g. docs/results.md)")
     p.set_defaults(func=_cmd_report)
