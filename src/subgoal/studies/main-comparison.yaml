@@ -3,8 +3,11 @@ description: >-
   The thesis's comparison (§5.4, Tables 5.4 and 5.5): DDQN, DDQN+HER, LRGP and RCVL in the
   Empty room and FourRooms 15x15, 25k episodes each, 5 seeds for RCVL and 3 for the rest, with
   the thesis protocol (50 greedy evaluation episodes every 50, a 1000-episode final test).
-  RCRL joins when it is implemented.
+  Every algorithm gets the same task, 3-D (pose) goals: LRGP runs its 3-D variant here (its
+  original 2-D goals are an easier task). RCRL's own study is rcrl.yaml: its successes use
+  manual positioning and are not comparable.
 algos: [ddqn, ddqn-her, lrgp, rcvl]
+algo_set: {lrgp: {agent.goal_mode: pose}}
 envs: [Empty-15x15, FourRooms-15x15]
 seeds: 3
 seeds_per_algo: {rcvl: 5}
