@@ -205,3 +205,28 @@ def test_value_estimation_targets_replace_returns_where_the_critic_rates_the_det
     assert algo.high_rewards(tuples).tolist() == pytest.approx([-0.5, -1.0, -2.0])
     plain, _ = make_rcvl()
     assert plain.high_rewards(tuples).tolist() == [-1.0, -1.0, -2.0]
+
+
+@pytest.mark.parametrize("match,steps", [("pose", 20), ("cell", 12)])
+def test_subgoals_reached_by_pose_or_by_cell(match, steps):
+    algo, world = make_rcvl(subgoal_match=match)
+    algo.low.act = OptimalLow(world).act
+    start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
+    sg1, sg2 = world.pose_id(8, 0, 2), world.pose_id(4, 0, 2)  # waypoints facing the wrong way
+    script = iter([sg1, sg2])
+    algo.propose = lambda s, t, fg, train, memo: (lambda x: (x, int(algo.high.grid_ids([x])[0])))(next(script))
+    # by pose a run stops after its 4th forward move, before the turns: another run turns round
+    for a, b in (
+        (start, sg2),
+        (sg2, sg1),
+        (sg1, goal),
+        (world.pose_id(4, 0, 0), sg2),
+        (world.pose_id(8, 0, 0), sg1),
+        (world.pose_id(4, 0, 0), sg1),
+        (world.pose_id(8, 0, 0), goal),
+    ):
+        algo.reachable.add_run([a, b])
+    algo.reachable.bits[start, goal >> 3] = 0
+    algo.reachable.bits[start, sg1 >> 3] = 0
+    rec = algo.run_episode(start, goal, eps=0.0, train=False)
+    assert rec.success and rec.steps == steps  # by cell: no turning round at the waypoints

@@ -58,6 +58,9 @@ class HierarchyConfig:
             between state and goal (thesis §4.3.3), or ``"steps"``, minus the primitive steps they
             took (ours: the high level then optimises path length directly). Penalties are -H_h
             runs or -max_steps steps.
+        subgoal_match: When a subgoal counts as reached: ``"pose"``, the exact 3-D state (thesis,
+            original), or ``"cell"``, any direction on its cell (ours: a waypoint's direction costs
+            turns that the path does not need). The episode's goal always needs its exact pose.
         low_learning: Whether the low level learns during training (thesis §5.2.2: always).
         goal_mode: ``"pose"`` (3-D goals, the thesis) or ``"position"`` (the original LRGP).
     """
@@ -71,6 +74,7 @@ class HierarchyConfig:
     high_horizon: int = 15
     mc_variant: str = "thesis"
     high_reward: str = "runs"
+    subgoal_match: str = "pose"
     low_learning: bool = True
     goal_mode: str = "pose"
 
@@ -85,6 +89,8 @@ class HierarchyConfig:
             )
         if self.low_horizon_unit not in HORIZON_UNITS:
             raise ValueError(f"low_horizon_unit must be one of {', '.join(HORIZON_UNITS)}")
+        if self.subgoal_match not in ("pose", "cell"):
+            raise ValueError(f"subgoal_match must be 'pose' or 'cell', got {self.subgoal_match!r}")
         if self.high_reward not in ("runs", "steps"):
             raise ValueError(f"high_reward must be 'runs' or 'steps', got {self.high_reward!r}")
         if self.mc_variant not in MC_VARIANTS:
@@ -137,6 +143,13 @@ class GoalStackHierarchy(Algorithm):
         self.high = GoalSAC(world, cfg.high, self.rngs["high"])
         self.reachable = ReachabilityIndex(world)
         self._goal_of = world.goal_of_pose(np.arange(world.n_poses)).tolist()
+        self._cell_of = (np.arange(world.n_poses) // N_DIRS).tolist()
+
+    def _reached(self, pose: int, entry: int, final: bool) -> bool:
+        """Whether ``pose`` reaches a stack entry: the goal exactly, a subgoal as ``subgoal_match`` says."""
+        if final or self.cfg.subgoal_match == "pose":
+            return self._goal_of[pose] == entry
+        return self._cell_of[pose] == self._cell(entry)
 
     # --- the subclass's part ---------------------------------------------------------------
     @abstractmethod
@@ -230,6 +243,7 @@ class GoalStackHierarchy(Algorithm):
                 continue
             # l. 19-29: the low level walks towards the target
             step_frames = [] if record_frames else None
+            by_cell = len(stack) > 1 and cfg.subgoal_match == "cell"
             run = run_low(
                 world,
                 self.low,
@@ -240,8 +254,9 @@ class GoalStackHierarchy(Algorithm):
                 world.max_steps - steps,
                 eps if train else 0.0,
                 rng,
-                self._goal_of,
+                self._cell_of if by_cell else self._goal_of,
                 step_frames,
+                self._cell(target) if by_cell else target,
             )
             low_runs += 1
             low_successes += run.achieved
@@ -259,7 +274,7 @@ class GoalStackHierarchy(Algorithm):
                 chain_steps.append(steps)
             elif not train:
                 failure = STUCK
-            while stack and self._goal_of[end] == stack[-1]:  # l. 25-26
+            while stack and self._reached(end, stack[-1], final=len(stack) == 1):  # l. 25-26
                 stack.pop()
             if frames is not None:
                 frames += [(p, list(stack)) for p in step_frames]

@@ -35,6 +35,7 @@ def run_low(
     rng: np.random.Generator | None,
     goal_of: list[int],
     record: list | None = None,
+    target_key: int | None = None,
 ) -> LowRun:
     """Walk epsilon-greedily from ``start`` towards goal id ``target``.
 
@@ -43,8 +44,11 @@ def run_low(
     4" meant in the original code; with ``unit="steps"`` at most ``horizon``
     primitive actions, as the thesis's pseudo-code words it. The run also ends
     when the target is reached or the episode's ``steps_left`` are spent.
-    ``record``, if given, receives the pose after every step.
+    Arrival means ``goal_of[pose] == target_key`` (default: the target itself), so
+    a caller can accept any pose on the target's cell. ``record``, if given,
+    receives the pose after every step.
     """
+    key = target if target_key is None else target_key
     max_actions = min(2 * horizon if unit == "forward" else horizon, steps_left)
     poses, actions = [start], []
     pose, forwards, achieved = start, 0, False
@@ -61,7 +65,7 @@ def run_low(
             record.append(pose)
         if unit == "forward" and action == FORWARD:
             forwards += 1
-        if goal_of[pose] == target:
+        if goal_of[pose] == key:
             achieved = True
             break
     return LowRun(poses, actions, achieved)
