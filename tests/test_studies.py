@@ -167,7 +167,9 @@ def test_sample_efficiency_on_a_fixed_curve(tmp_path):
 
     rows = [(50, 0.2), (100, 0.92), (150, 0.96), (200, 0.9), (250, 0.95), (300, 1.0)]
     (tmp_path / "metrics.csv").write_text("episode,success_rate\n" + "".join(f"{e},{s}\n" for e, s in rows))
-    assert sample_efficiency(tmp_path) == (100, 250)
+    assert sample_efficiency(tmp_path, window=1) == (100, 250)
+    # the mean of the last two: 0.56, 0.94, 0.93, 0.925, 0.975 -> stays from 300
+    assert sample_efficiency(tmp_path, window=2) == (100, 300)
     (tmp_path / "metrics.csv").write_text("episode,success_rate\n50,0.5\n100,0.94\n")
     first, stays = sample_efficiency(tmp_path)
     assert first == 100 and np.isnan(stays)

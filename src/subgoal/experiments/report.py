@@ -36,9 +36,10 @@ def _cell(values, rng, digits: int = 3) -> str:
     return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def sample_efficiency(run: Path, reach: float = 0.9, stay: float = 0.95) -> tuple[float, float]:
-    """The episode at which the evaluations first reach ``reach``, and the first episode from
-    which they stay at or above ``stay`` until the end (NaN when never)."""
+def sample_efficiency(run: Path, reach: float = 0.9, stay: float = 0.95, window: int = 10) -> tuple[float, float]:
+    """The episode at which an evaluation first reaches ``reach``, and the first episode from
+    which the mean of the last ``window`` evaluations (500 episodes, the original's "sr") stays at
+    or above ``stay`` until the end; NaN when never."""
     import csv
 
     path = Path(run) / "metrics.csv"
@@ -46,9 +47,11 @@ def sample_efficiency(run: Path, reach: float = 0.9, stay: float = 0.95) -> tupl
         return float("nan"), float("nan")
     rows = [(int(r["episode"]), float(r["success_rate"])) for r in csv.DictReader(path.open())]
     first = next((e for e, sr in rows if sr >= reach), float("nan"))
+    rates = np.array([sr for _, sr in rows])
+    rolling = [rates[max(0, k - window + 1) : k + 1].mean() for k in range(len(rows))]
     stays = float("nan")
-    for e, sr in reversed(rows):
-        if sr < stay:
+    for (e, _), mean in zip(reversed(rows), reversed(rolling)):
+        if mean < stay:
             break
         stays = e
     return first, stays
@@ -73,7 +76,7 @@ def table(runs: list[Path], test_file: str = "test.json") -> str:
     rng = np.random.default_rng(0)
     lines = [
         "| algorithm | world | seeds | episodes | test success | steps / optimal | mean steps (successes) "
-        "| optimal mean | subgoals | eval first >= 0.9 | eval >= 0.95 from | wall s / 1000 ep |",
+        "| optimal mean | subgoals | eval first >= 0.9 | 500-ep mean >= 0.95 from | wall s / 1000 ep |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (algo, env), results in sorted(groups.items()):
