@@ -48,6 +48,7 @@ _HIER_THESIS = {
     "agent.low.hidden": [128, 128, 128, 128],
     "agent.low.encoding": "raw",
     "agent.high.encoding": "raw",
+    "agent.subgoal_match": "pose",
     "protocol.episodes": 50_000,
 }
 _HIER_ORIGINAL = {
@@ -56,6 +57,7 @@ _HIER_ORIGINAL = {
     "agent.high.encoding": "raw",
     "agent.her.terminal_on_success": False,
     "agent.mc_variant": "original",
+    "agent.subgoal_match": "pose",
 }
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {
