@@ -98,8 +98,9 @@ def _cmd_report(args: argparse.Namespace) -> int:
             args.out.write_text(text)
         print(text)
         return 0
+    text = table(args.runs, args.test_file)
     print(f"Mean over seeds with a 95% percentile-bootstrap interval of the mean; machine: {machine()}.\n")
-    print(table(args.runs, args.test_file))
+    print(text)
     return 0
 
 
