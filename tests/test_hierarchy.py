@@ -155,9 +155,13 @@ def test_subgoal_choice_takes_the_best_candidate_and_falls_back():
     state = world.pose_id(0, 0, 0)
     assert algo.propose(state, target, target, train=True, memo={})[0] == cands[1]
     calls = []
-    algo.high.propose = lambda s, g, deterministic: calls.append(deterministic) or (7, 0)
-    assert algo.propose(state, world.pose_id(3, 3, 0), target, train=False, memo={}) == (7, 0)
-    assert calls == [True]  # deterministic fallback at test time
+    answers = iter([(-1, 5), (7, 0)])
+    algo.high.propose = lambda s, g, deterministic, noise=None: calls.append((deterministic, noise)) or next(answers)
+    memo = {"rng": np.random.default_rng(0)}
+    assert algo.propose(state, world.pose_id(3, 3, 0), target, train=False, memo=memo) == (-1, 5)
+    assert algo.propose(state, world.pose_id(3, 3, 0), target, train=False, memo=memo) == (7, 0)
+    assert calls[0] == (True, None)  # deterministic fallback at test time
+    assert calls[1][0] and calls[1][1] is not None  # after a wall, a perturbed one
     on_cell = world.pose_id(10, 9, 3)  # the current state's cell is never proposed
     assert algo.propose(on_cell, target, target, train=True, memo={})[0] == cands[2]
 
