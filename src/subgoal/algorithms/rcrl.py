@@ -32,12 +32,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
+from subgoal.algorithms.actor_proposals import ActorProposals
 from subgoal.algorithms.base import PROPOSALS, STUCK, SUCCESS, TIMEOUT
-from subgoal.algorithms.goal_stack import EpisodeRecord, GoalStackHierarchy, HierarchyConfig, HighChain
+from subgoal.algorithms.goal_stack import EpisodeRecord, HierarchyConfig, HighChain
 from subgoal.hierarchy.low_run import run_low
-from subgoal.worlds.core import World
 
 
 @dataclass
@@ -64,21 +62,8 @@ class RCRLConfig(HierarchyConfig):
             raise ValueError("RCRL proposes 3-D starting states: goal_mode must be 'pose'")
 
 
-class RCRL(GoalStackHierarchy):
+class RCRL(ActorProposals):
     name = "rcrl"
-
-    def __init__(self, world: World, cfg: RCRLConfig, seed: int):
-        super().__init__(world, cfg, seed)
-        self.allowed = np.zeros(world.n_poses, dtype=bool)
-
-    def propose(self, state, target, final_goal, train, memo):
-        noise = None
-        if not train and memo.pop("refused", False):
-            noise = memo["rng"].integers(-1, 2, size=self.high.n_act)
-        subgoal, action = self.high.propose(state, target, deterministic=not train, noise=noise)
-        if not train and (subgoal < 0 or not self.allowed[subgoal]):
-            memo["refused"] = True
-        return subgoal, action
 
     def _draw_start(self, css: int, cgs: int, train: bool, memo: dict, proposed: set) -> tuple[int, int]:
         """A proposal off walls and off earlier proposals, drawn again at most ``max_resample`` times
@@ -167,7 +152,6 @@ class RCRL(GoalStackHierarchy):
             low_goals += [cgs] * len(run.actions)
             if train:
                 self.reachable.add_run(run.poses)
-                self.allowed[run.poses] = True
             end = run.poses[-1]
             solution.append(end)
             if frames is not None:
@@ -210,18 +194,3 @@ class RCRL(GoalStackHierarchy):
             frames=frames,
             low_pieces=pieces,
         )
-
-    def is_legal(self, state, subgoal, target, explore):
-        if not super().is_legal(state, subgoal, target, explore):
-            return False
-        return explore or not self.cfg.require_allowed or bool(self.allowed[subgoal])
-
-    def diagnostics(self):
-        return {**super().diagnostics(), "allowed": float(self.allowed.sum())}
-
-    def learner_state(self):
-        return {**super().learner_state(), "allowed": self.allowed}
-
-    def load_learner_state(self, state):
-        super().load_learner_state(state)
-        self.allowed[...] = state["allowed"]
