@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import platform
+import re
 from collections import defaultdict
 from pathlib import Path
 
@@ -36,16 +37,19 @@ def _cell(values, rng, digits: int = 3) -> str:
     return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def sample_efficiency(run: Path, reach: float = 0.9, stay: float = 0.95, window: int = 10) -> tuple[float, float]:
+def sample_efficiency(
+    run: Path, reach: float = 0.9, stay: float = 0.95, window: int = 10, until: int | None = None
+) -> tuple[float, float]:
     """The episode at which an evaluation first reaches ``reach``, and the first episode from
     which the mean of the last ``window`` evaluations (500 episodes, the original's "sr") stays at
-    or above ``stay`` until the end; NaN when never."""
+    or above ``stay`` until the end (or episode ``until``); NaN when never."""
     import csv
 
     path = Path(run) / "metrics.csv"
     if not path.is_file():
         return float("nan"), float("nan")
     rows = [(int(r["episode"]), float(r["success_rate"])) for r in csv.DictReader(path.open())]
+    rows = [(e, sr) for e, sr in rows if until is None or e <= until]
     first = next((e for e, sr in rows if sr >= reach), float("nan"))
     rates = np.array([sr for _, sr in rows])
     rolling = [rates[max(0, k - window + 1) : k + 1].mean() for k in range(len(rows))]
@@ -57,15 +61,16 @@ def sample_efficiency(run: Path, reach: float = 0.9, stay: float = 0.95, window:
     return first, stays
 
 
-def collect(runs: list[Path], test_file: str = "test.json") -> dict[tuple[str, str], list[dict]]:
-    groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
+def collect(runs: list[Path], test_file: str = "test.json") -> dict[str, list[dict]]:
+    """Finished runs grouped by condition: the run directory's name without its ``-s<seed>``."""
+    groups: dict[str, list[dict]] = defaultdict(list)
     for run in runs:
         path = Path(run) / test_file
         if not path.is_file():
             continue
         result = json.loads(path.read_text())
-        result["_first_reach"], result["_stays"] = sample_efficiency(run)
-        groups[(result["algo"], Path(result["env"]).stem)].append(result)
+        result["_first_reach"], result["_stays"] = sample_efficiency(run, until=result["episodes_trained"])
+        groups[re.sub(r"-s\d+$", "", Path(run).name)].append(result)
     return groups
 
 
@@ -75,15 +80,15 @@ def table(runs: list[Path], test_file: str = "test.json") -> str:
         raise UsageError(f"no finished runs ({test_file}) among the {len(runs)} given")
     rng = np.random.default_rng(0)
     lines = [
-        "| algorithm | world | seeds | episodes | test success | steps / optimal | mean steps (successes) "
+        "| condition | seeds | episodes | test success | steps / optimal | mean steps (successes) "
         "| optimal mean | subgoals | eval first >= 0.9 | 500-ep mean >= 0.95 from | wall s / 1000 ep |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for (algo, env), results in sorted(groups.items()):
+    for condition, results in sorted(groups.items()):
         episodes = sorted({r["episodes_trained"] for r in results})
         per_k = [1000 * r["wall_seconds"] / r["episodes_trained"] for r in results]
         lines.append(
-            f"| {algo} | {env} | {len(results)} ({', '.join(str(r['seed']) for r in results)}) "
+            f"| {condition} | {len(results)} ({', '.join(str(r['seed']) for r in results)}) "
             f"| {', '.join(map(str, episodes))} | {_cell([r['success_rate'] for r in results], rng)} "
             f"| {_cell([r['steps_over_optimal'] for r in results], rng)} "
             f"| {_cell([r['mean_steps_success'] for r in results], rng, 2)} "
