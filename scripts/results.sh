@@ -20,6 +20,14 @@ OUT=docs/results.md
     echo
     echo "Each run: \`subgoal train --algo ALGO --env ENV --episodes N --seed S --out runs/$group/NAME\`, with the"
     echo "overrides its \`config.yaml\` records (flat 50k runs: \`--set protocol.test_at=[25000]\`)."
+    if [ "$group" = dev ]; then
+      echo "These development runs compare the high-level cost (\`agent.high_reward\`: runs vs steps); they"
+      echo "predate the \`agent.subgoal_match\` option and reached subgoals by exact pose."
+    fi
+    if [ "$group" = acceptance ]; then
+      echo "The RCVL run predates \`agent.subgoal_match\` (now \`cell\` by default) and reached subgoals by exact"
+      echo "pose: its command today is the one above with \`--set agent.subgoal_match=pose\`."
+    fi
     echo
     $S report "$RUNS"/* | sed '1,2d'
     echo

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from collections import defaultdict
 from pathlib import Path
 
@@ -35,7 +36,9 @@ def interval_estimates(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS
     def aggregate(x):
         return np.array([metrics.aggregate_mean(x), metrics.aggregate_iqm(x)])
 
-    points, cis = rly.get_interval_estimates(data, aggregate, reps=reps, random_state=np.random.RandomState(0))
+    with warnings.catch_warnings():  # rliable hands arch a random_state, which arch 7 deprecates
+        warnings.simplefilter("ignore", FutureWarning)
+        points, cis = rly.get_interval_estimates(data, aggregate, reps=reps, random_state=np.random.RandomState(0))
     return {
         k: {"mean": points[k][0], "mean_ci": tuple(cis[k][:, 0]), "iqm": points[k][1], "iqm_ci": tuple(cis[k][:, 1])}
         for k in data
@@ -58,9 +61,11 @@ def improvement_probabilities(groups: dict[str, np.ndarray], reps: int = BOOTSTR
                 ]
     if not pairs:
         return {}
-    points, cis = rly.get_interval_estimates(
-        pairs, metrics.probability_of_improvement, reps=reps, random_state=np.random.RandomState(0)
-    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        points, cis = rly.get_interval_estimates(
+            pairs, metrics.probability_of_improvement, reps=reps, random_state=np.random.RandomState(0)
+        )
     out = {}
     for k in pairs:
         lo, hi = np.ravel(cis[k])
