@@ -219,3 +219,15 @@ def test_checkpoint_of_another_layout_is_refused(tmp_path, capsys):
     (ckpt / "state.json").write_text(json.dumps(meta))
     assert main(["eval", str(run)]) == 2
     assert "state_version=0" in capsys.readouterr().err
+
+
+def test_print_config_shows_every_key_and_writes_nothing(tmp_path, capsys):
+    import yaml
+
+    assert (
+        main(["train", "--algo", "rcvl", "--set", "agent.radius=3", "--print-config", "--out", str(tmp_path / "x")])
+        == 0
+    )
+    cfg = yaml.safe_load(capsys.readouterr().out)
+    assert cfg["agent"]["radius"] == 3 and cfg["agent"]["preliminary"]["repetitions"] == 5
+    assert not (tmp_path / "x").exists()

@@ -32,6 +32,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
             seed=args.seed,
             protocol={"episodes": args.episodes} if args.episodes else None,
         )
+        if args.print_config:
+            import yaml
+
+            from subgoal.experiments.config import to_dict
+
+            print(yaml.safe_dump(to_dict(cfg), sort_keys=False), end="")
+            return 0
         out = args.out or Path("runs") / f"{cfg.algo}-{Path(cfg.env).stem}-s{cfg.seed}"
         trainer = Trainer.create(cfg, out, overwrite=args.overwrite, quiet=args.quiet)
     try:
@@ -171,12 +178,17 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--episodes", type=int, help="training episodes (default 25000; the thesis preset 50000)")
     p.add_argument("--seed", type=int, help="the one seed of the run: world draws, exploration, replay, torch")
     p.add_argument("--out", type=Path, help="run directory (default runs/ALGO-ENV-sSEED)")
-    p.add_argument("--preset", default="default", help="configuration preset: default, thesis or original")
+    p.add_argument(
+        "--preset",
+        default="default",
+        help="configuration preset: default, thesis, original; lrgp also pose (3-D goals), rcrl also levelled",
+    )
     p.add_argument("--config", type=Path, action="append", help="YAML file of configuration overrides")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override one key, e.g. agent.q.lr=1e-3")
     p.add_argument("--resume", type=Path, metavar="DIR", help="continue an interrupted run from its checkpoint")
     p.add_argument("--overwrite", action="store_true", help="replace a run already in --out")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--print-config", action="store_true", help="print the resolved configuration (every key) and exit")
     p.set_defaults(func=_cmd_train)
 
     p = sub.add_parser("eval", help="test a trained run (greedy episodes)")
