@@ -125,7 +125,7 @@ def test_goal_stack_pops_in_order_and_penalises_illegal_proposals():
     sg1, sg2 = world.pose_id(8, 0, 0), world.pose_id(4, 0, 0)
     script = iter([(start, -1), (sg1, -1), (sg2, -1)])  # first an illegal one (the current cell)
 
-    def propose(state, target, final_goal, train, memo):
+    def propose(state, target, train, memo):
         subgoal, _ = next(script)
         return subgoal, int(algo.high.grid_ids([subgoal])[0])
 
@@ -153,17 +153,17 @@ def test_subgoal_choice_takes_the_best_candidate_and_falls_back():
     scores = {cands[0]: -3.0, cands[1]: -1.5, cands[2]: -2.0}
     algo.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
     state = world.pose_id(0, 0, 0)
-    assert algo.propose(state, target, target, train=True, memo={})[0] == cands[1]
+    assert algo.propose(state, target, train=True, memo={})[0] == cands[1]
     calls = []
     answers = iter([(-1, 5), (7, 0)])
     algo.high.propose = lambda s, g, deterministic, noise=None: calls.append((deterministic, noise)) or next(answers)
     memo = {"rng": np.random.default_rng(0)}
-    assert algo.propose(state, world.pose_id(3, 3, 0), target, train=False, memo=memo) == (-1, 5)
-    assert algo.propose(state, world.pose_id(3, 3, 0), target, train=False, memo=memo) == (7, 0)
+    assert algo.propose(state, world.pose_id(3, 3, 0), train=False, memo=memo) == (-1, 5)
+    assert algo.propose(state, world.pose_id(3, 3, 0), train=False, memo=memo) == (7, 0)
     assert calls[0] == (True, None)  # deterministic fallback at test time
     assert calls[1][0] and calls[1][1] is not None  # after a wall, a perturbed one
     on_cell = world.pose_id(10, 9, 3)  # the current state's cell is never proposed
-    assert algo.propose(on_cell, target, target, train=True, memo={})[0] == cands[2]
+    assert algo.propose(on_cell, target, train=True, memo={})[0] == cands[2]
 
 
 def test_preliminary_acquisition_round_and_flat_shapes():
@@ -218,7 +218,7 @@ def test_subgoals_reached_by_pose_or_by_cell(match, steps):
     start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
     sg1, sg2 = world.pose_id(8, 0, 2), world.pose_id(4, 0, 2)  # waypoints facing the wrong way
     script = iter([sg1, sg2])
-    algo.propose = lambda s, t, fg, train, memo: (lambda x: (x, int(algo.high.grid_ids([x])[0])))(next(script))
+    algo.propose = lambda s, t, train, memo: (lambda x: (x, int(algo.high.grid_ids([x])[0])))(next(script))
     # by pose a run stops after its 4th forward move, before the turns: another run turns round
     for a, b in (
         (start, sg2),

@@ -19,7 +19,7 @@ def scripted(levelled: bool):
     algo.allowed[:] = True
     script = iter([s2, s3])
 
-    def propose(state, target, final_goal, train, memo):
+    def propose(state, target, train, memo):
         subgoal = next(script)
         return subgoal, int(algo.high.grid_ids([subgoal])[0])
 

@@ -23,7 +23,7 @@ class ActorProposals(GoalStackHierarchy):
         super().__init__(world, cfg, seed)
         self.allowed = np.zeros(world.n_goals, dtype=bool)
 
-    def propose(self, state, target, final_goal, train, memo):
+    def propose(self, state, target, train, memo):
         noise = None
         if not train and memo.pop("refused", False):
             noise = memo["rng"].integers(-1, 2, size=self.high.n_act)

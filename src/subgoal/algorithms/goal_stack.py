@@ -153,7 +153,7 @@ class GoalStackHierarchy(Algorithm):
 
     # --- the subclass's part ---------------------------------------------------------------
     @abstractmethod
-    def propose(self, state: int, target: int, final_goal: int, train: bool, memo: dict) -> tuple[int, int]:
+    def propose(self, state: int, target: int, train: bool, memo: dict) -> tuple[int, int]:
         """``(subgoal id or -1 on a wall, grid action id)`` for ``target`` from ``state``.
 
         ``memo`` lives for one episode (e.g. LRGP's noisy re-proposal); at test time
@@ -235,7 +235,7 @@ class GoalStackHierarchy(Algorithm):
                 if proposals > cfg.high_horizon:  # l. 12-13
                     failure = PROPOSALS
                     break
-                subgoal, action = self.propose(s, target, goal, train, memo)  # l. 15
+                subgoal, action = self.propose(s, target, train, memo)  # l. 15
                 if train and not self.is_legal(s, subgoal, target, rng.random() < eps):
                     penalties.append((s, action, target))
                 elif subgoal >= 0:

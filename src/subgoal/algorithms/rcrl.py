@@ -68,12 +68,12 @@ class RCRL(ActorProposals):
     def _draw_start(self, css: int, cgs: int, train: bool, memo: dict, proposed: set) -> tuple[int, int]:
         """A proposal off walls and off earlier proposals, drawn again at most ``max_resample`` times
         (sampled in training; at test the deterministic proposal with integer noise)."""
-        subgoal, action = self.propose(css, cgs, cgs, train, memo)
+        subgoal, action = self.propose(css, cgs, train, memo)
         for _ in range(self.cfg.max_resample):
             if subgoal >= 0 and subgoal not in proposed:
                 break
             memo["refused"] = True
-            subgoal, action = self.propose(css, cgs, cgs, train, memo)
+            subgoal, action = self.propose(css, cgs, train, memo)
         return subgoal, action
 
     def run_episode(self, start, goal, eps, train, record_frames=False, test_rng=None) -> EpisodeRecord:

@@ -103,7 +103,7 @@ class RCVL(GoalStackHierarchy):
         self.vicinity = VicinityMemory(world)
 
     # Algorithm 6 -----------------------------------------------------------------------
-    def propose(self, state, target, final_goal, train, memo):
+    def propose(self, state, target, train, memo):
         candidates = self.vicinity.candidates(self._cell(target))
         if self.cfg.exclude_current_cell and len(candidates):
             candidates = candidates[candidates // N_DIRS != state // N_DIRS]
