@@ -1,0 +1,11 @@
+name: subgoal-match
+description: >-
+  RCVL with subgoals reached by exact pose (thesis) or by cell, FourRooms 15x15, 3,000 episodes,
+  2 seeds, 200-episode test. (In the archived run the pose trials are the quick main comparison's
+  RCVL trials, the same configuration and seeds.)
+algos: [rcvl]
+envs: [FourRooms-15x15]
+seeds: 2
+episodes: 3000
+set: {protocol.test_episodes: 200}
+grid: {agent.subgoal_match: [pose, cell]}
