@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from subgoal.algorithms.base import PROPOSALS, STUCK, SUCCESS, TIMEOUT, Algorithm, EpisodeStats, TestResults, Trace
-from subgoal.hierarchy.low_run import HORIZON_UNITS, HorizonUnit, run_low
+from subgoal.hierarchy.low_run import HORIZON_UNITS, HorizonUnit, LowLog, run_low
 from subgoal.hierarchy.reachability import ReachabilityIndex
 from subgoal.hierarchy.relabel import MC_VARIANTS, mc_tuples
 from subgoal.learners.ddqn import DDQNConfig, GoalDDQN, UpdateStats
@@ -222,8 +222,8 @@ class GoalStackHierarchy(Algorithm):
         s = start
         solution, chain, chain_steps = [s], [s], [0]  # l. 6
         stack = [goal]  # l. 7
-        proposals = steps = low_runs = low_successes = 0
-        low_states, low_actions, low_next, low_goals, penalties = [], [], [], [], []
+        proposals = 0
+        log, penalties = LowLog(), []
         frames = [(s, [])] if record_frames else None
         memo: dict = {"rng": test_rng}
         failure = SUCCESS
@@ -251,27 +251,21 @@ class GoalStackHierarchy(Algorithm):
                 target,
                 cfg.low_horizon,
                 cfg.low_horizon_unit,
-                world.max_steps - steps,
+                world.max_steps - log.steps,
                 eps if train else 0.0,
                 rng,
                 self._cell_of if by_cell else self._goal_of,
                 step_frames,
                 self._cell(target) if by_cell else target,
             )
-            low_runs += 1
-            low_successes += run.achieved
-            steps += len(run.actions)
-            low_states += run.poses[:-1]
-            low_actions += run.actions
-            low_next += run.poses[1:]
-            low_goals += [target] * len(run.actions)
+            log.add(run, target)
             if train:
                 self.reachable.add_run(run.poses)
             end = run.poses[-1]
             solution.append(end)  # l. 30
             if end != s:
                 chain.append(end)
-                chain_steps.append(steps)
+                chain_steps.append(log.steps)
             elif not train:
                 failure = STUCK
             while stack and self._reached(end, stack[-1], final=len(stack) == 1):  # l. 25-26
@@ -283,22 +277,22 @@ class GoalStackHierarchy(Algorithm):
                 break
             if failure == STUCK:
                 break
-            if steps >= world.max_steps:
+            if log.steps >= world.max_steps:
                 failure = TIMEOUT
                 break
         return EpisodeRecord(
             success=not stack,
             failure=SUCCESS if not stack else failure,
-            steps=steps,
+            steps=log.steps,
             proposals=proposals,
-            low_runs=low_runs,
-            low_successes=low_successes,
+            low_runs=log.runs,
+            low_successes=log.successes,
             solution=solution,
             chains=[HighChain(chain, chain_steps)],
-            low_states=low_states,
-            low_actions=low_actions,
-            low_next=low_next,
-            low_goals=low_goals,
+            low_states=log.states,
+            low_actions=log.actions,
+            low_next=log.nexts,
+            low_goals=log.goals,
             penalties=penalties,
             frames=frames,
         )

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from subgoal.algorithms.actor_proposals import ActorProposals
 from subgoal.algorithms.base import PROPOSALS, STUCK, SUCCESS, TIMEOUT
 from subgoal.algorithms.goal_stack import EpisodeRecord, HierarchyConfig, HighChain
-from subgoal.hierarchy.low_run import run_low
+from subgoal.hierarchy.low_run import LowLog, run_low
 
 
 @dataclass
@@ -82,8 +82,8 @@ class RCRL(ActorProposals):
         starts = [goal, start]  # l. 4: index 0 the current goal, index 1 the current start
         css, cgs = starts[1], starts[0]  # l. 5
         proposed = {start, goal}
-        proposals = steps = low_runs = low_successes = 0
-        low_states, low_actions, low_next, low_goals, penalties = [], [], [], [], []
+        proposals = 0
+        log, penalties = LowLog(), []
         pieces = [0]  # the agent is moved by hand at every proposal and fold-back
         solution, chains = [start], []
         # High-level runs (start, end, steps before, steps after) not yet relabelled: one list per
@@ -102,8 +102,8 @@ class RCRL(ActorProposals):
                 )
 
         def moved_to(state: int) -> None:
-            if pieces[-1] != len(low_states):
-                pieces.append(len(low_states))
+            if pieces[-1] != log.steps:
+                pieces.append(log.steps)
             if frames is not None:
                 frames.append((state, list(starts[:-1])))
 
@@ -137,19 +137,13 @@ class RCRL(ActorProposals):
                 cgs,
                 cfg.low_horizon,
                 cfg.low_horizon_unit,
-                world.max_steps - steps,
+                world.max_steps - log.steps,
                 eps if train else 0.0,
                 rng,
                 self._goal_of,
             )  # l. 16-29
-            low_runs += 1
-            low_successes += run.achieved
-            before = steps
-            steps += len(run.actions)
-            low_states += run.poses[:-1]
-            low_actions += run.actions
-            low_next += run.poses[1:]
-            low_goals += [cgs] * len(run.actions)
+            before = log.steps
+            log.add(run, cgs)
             if train:
                 self.reachable.add_run(run.poses)
             end = run.poses[-1]
@@ -157,7 +151,7 @@ class RCRL(ActorProposals):
             if frames is not None:
                 frames += [(p, list(starts[:-1])) for p in run.poses[1:]]
             if end != css:
-                levels[-1].append((css, end, before, steps))  # l. 30-31
+                levels[-1].append((css, end, before, log.steps))  # l. 30-31
             elif not train:
                 failure = STUCK
                 break
@@ -171,7 +165,7 @@ class RCRL(ActorProposals):
                 moved_to(css)
             else:
                 starts[1] = css = end  # the next try starts where this run ended
-            if steps >= world.max_steps:
+            if log.steps >= world.max_steps:
                 failure = TIMEOUT
                 break
         for runs in levels:  # l. 37: what is left is relabelled now (the original skipped this)
@@ -180,16 +174,16 @@ class RCRL(ActorProposals):
         return EpisodeRecord(
             success=success,
             failure=SUCCESS if success else failure,
-            steps=steps,
+            steps=log.steps,
             proposals=proposals,
-            low_runs=low_runs,
-            low_successes=low_successes,
+            low_runs=log.runs,
+            low_successes=log.successes,
             solution=solution,
             chains=chains,
-            low_states=low_states,
-            low_actions=low_actions,
-            low_next=low_next,
-            low_goals=low_goals,
+            low_states=log.states,
+            low_actions=log.actions,
+            low_next=log.nexts,
+            low_goals=log.goals,
             penalties=penalties,
             frames=frames,
             low_pieces=pieces,

@@ -20,7 +20,7 @@ from typing import Literal
 import numpy as np
 
 from subgoal.algorithms.goal_stack import EpisodeRecord, GoalStackHierarchy, HierarchyConfig
-from subgoal.hierarchy.low_run import run_low
+from subgoal.hierarchy.low_run import LowLog, run_low
 from subgoal.hierarchy.vicinity import VicinityMemory
 from subgoal.learners.sac import SACConfig
 from subgoal.worlds.core import N_DIRS, World
@@ -143,8 +143,7 @@ class RCVL(GoalStackHierarchy):
         for i in range(p.samples):
             eps = cfg.epsilon(i)
             s, g = world.sample_start_goal(self.rngs["episodes"])
-            solution = [s]
-            states, actions, nexts, goals = [], [], [], []
+            solution, log = [s], LowLog()
             for _ in range(p.repetitions):
                 run = run_low(
                     world,
@@ -159,17 +158,14 @@ class RCVL(GoalStackHierarchy):
                     self._goal_of,
                 )
                 self.reachable.add_run(run.poses)
-                states += run.poses[:-1]
-                actions += run.actions
-                nexts += run.poses[1:]
-                goals += [g] * len(run.actions)
-                env_steps += len(run.actions)
+                log.add(run, g)
                 if not p.flat:
                     g = s  # back and forth: the next run heads to where this one started
                 s = run.poses[-1]
                 solution.append(s)
             self.vicinity.add_solution(solution, cfg.radius, cfg.symmetric)
-            self.store_low(states, actions, nexts, goals)
+            self.store_low(log.states, log.actions, log.nexts, log.goals)
+            env_steps += log.steps
             if p.low_learning:
                 self.low.update(p.low_updates)
         return env_steps

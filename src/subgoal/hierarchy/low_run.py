@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -21,6 +21,30 @@ class LowRun:
     poses: list[int]
     actions: list[int]
     achieved: bool
+
+
+@dataclass
+class LowLog:
+    """The low transitions of one episode in order, and how its runs went."""
+
+    states: list[int] = field(default_factory=list)
+    actions: list[int] = field(default_factory=list)
+    nexts: list[int] = field(default_factory=list)
+    goals: list[int] = field(default_factory=list)
+    runs: int = 0
+    successes: int = 0
+
+    @property
+    def steps(self) -> int:
+        return len(self.actions)
+
+    def add(self, run: LowRun, target: int) -> None:
+        self.runs += 1
+        self.successes += run.achieved
+        self.states += run.poses[:-1]
+        self.actions += run.actions
+        self.nexts += run.poses[1:]
+        self.goals += [target] * len(run.actions)
 
 
 def run_low(
