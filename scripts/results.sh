@@ -25,8 +25,8 @@ OUT=docs/results.md
       echo "predate the \`agent.subgoal_match\` option and reached subgoals by exact pose."
     fi
     if [ "$group" = acceptance ]; then
-      echo "The RCVL run predates \`agent.subgoal_match\` (now \`cell\` by default) and reached subgoals by exact"
-      echo "pose: its command today is the one above with \`--set agent.subgoal_match=pose\`."
+      echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"
+      echo "\`--set agent.subgoal_match=pose\`); \`rcvl-cell-FourRooms-15x15\` is the current default (cell), when finished."
     fi
     echo
     $S report "$RUNS"/* | sed '1,2d'
