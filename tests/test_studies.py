@@ -173,3 +173,14 @@ def test_sample_efficiency_on_a_fixed_curve(tmp_path):
     (tmp_path / "metrics.csv").write_text("episode,success_rate\n50,0.5\n100,0.94\n")
     first, stays = sample_efficiency(tmp_path)
     assert first == 100 and np.isnan(stays)
+
+
+def test_only_runs_the_matching_trials_and_refuses_a_pattern_matching_none(tmp_path, capsys):
+    path = write_study(tmp_path, {**TINY, "seeds": 1})
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--only", "*lr=0.001-s0", "--workers", "1"]) == 0
+    assert sorted(p.name for p in (out / "trials").iterdir()) == ["ddqn-her-Empty-5x5-q.lr=0.001-s0"]
+    capsys.readouterr()
+    assert main(["study", str(path), "--out", str(tmp_path / "none"), "--only", "rcvl-*"]) == 2
+    assert "no trial of tiny matches rcvl-*" in capsys.readouterr().err
+    assert not (tmp_path / "none").exists()

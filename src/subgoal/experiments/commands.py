@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import json
 import sys
 from pathlib import Path
@@ -116,6 +117,12 @@ def _run_study(study, out: Path, args) -> int:
     from subgoal.experiments.study import save_spec
     from subgoal.experiments.study_report import study_report
 
+    trials = study.trials
+    if args.only:
+        trials = [t for t in trials if any(fnmatch.fnmatchcase(t.name, pattern) for pattern in args.only)]
+        if not trials:
+            print(f"subgoal study: error: no trial of {study.name} matches {' '.join(args.only)}", file=sys.stderr)
+            return 2
     out.mkdir(parents=True, exist_ok=True)
     previous = out / "study.yaml"
     if previous.is_file():
@@ -125,14 +132,16 @@ def _run_study(study, out: Path, args) -> int:
             print(f"subgoal study: error: {out} holds another study; choose another --out", file=sys.stderr)
             return 2
     save_spec(study, out)
-    print(f"study {study.name}: {len(study.trials)} trials -> {out} ({args.backend} backend)", flush=True)
+    print(
+        f"study {study.name}: {len(trials)} of {len(study.trials)} trials -> {out} ({args.backend} backend)", flush=True
+    )
 
     def progress(record: dict) -> None:
         extra = f" ({record['error']})" if record.get("error") else ""
         print(f"  {record['status']:<8} {record['name']}{extra}", flush=True)
 
     records = run_trials(
-        study.trials, out, backend=args.backend, workers=args.workers, address=args.address, on_result=progress
+        trials, out, backend=args.backend, workers=args.workers, address=args.address, on_result=progress
     )
     text = study_report(out)
     (out / "report.md").write_text(text)
@@ -163,6 +172,12 @@ def _add_backend_options(p) -> None:
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="local process pool (default) or Ray")
     p.add_argument("--address", help="address of a running Ray cluster (default: start Ray on this machine)")
     p.add_argument("--workers", type=int, help="trials at a time (default: one per core)")
+    p.add_argument(
+        "--only",
+        action="append",
+        metavar="PATTERN",
+        help="run only the trials whose name matches this glob, e.g. 'rcvl-*' (repeatable); the report covers all",
+    )
 
 
 def add_experiment_commands(sub) -> None:
