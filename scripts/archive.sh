@@ -12,6 +12,7 @@ for run in runs/*/*/ runs/studies/*/trials/*/; do
   mkdir -p "$dest"
   if [ -f "$run/test.json" ]; then
     cp "$run"/config.yaml "$run"/metrics.csv "$run"/test*.json "$dest"/
+    if [ -f "$run/adopted.json" ]; then cp "$run/adopted.json" "$dest"/; fi
   else
     cp -r "$run"/. "$dest"/
     rm -rf "$dest/pictures"

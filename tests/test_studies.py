@@ -184,3 +184,26 @@ def test_only_runs_the_matching_trials_and_refuses_a_pattern_matching_none(tmp_p
     assert main(["study", str(path), "--out", str(tmp_path / "none"), "--only", "rcvl-*"]) == 2
     assert "no trial of tiny matches rcvl-*" in capsys.readouterr().err
     assert not (tmp_path / "none").exists()
+
+
+def test_a_longer_run_tested_at_the_horizon_is_adopted_as_the_trial_it_contains(tmp_path, capsys):
+    from helpers import train
+
+    spec = {**TINY, "seeds": [0], "grid": {"agent.q.lr": [0.0003]}}
+    spec["set"] = {**TINY["set"], "protocol.eval_episodes": 20, "protocol.test_episodes": 50}
+    longer = train(tmp_path, "longer", episodes=75, extra=["--set", "protocol.test_at=[50]"])
+    exact = train(tmp_path, "exact", episodes=50)
+    other_seed = train(tmp_path, "other-seed", episodes=50, seed=1)
+    path = write_study(tmp_path, spec)
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--adopt", str(longer)]) == 0
+    (trial,) = (out / "trials").iterdir()
+    assert "adopted" in capsys.readouterr().out and (trial / "adopted.json").is_file()
+    assert metrics_without_wall(trial) == metrics_without_wall(exact)
+
+    def without_wall(run):
+        return {k: v for k, v in json.loads((run / "test.json").read_text()).items() if "wall" not in k}
+
+    assert without_wall(trial) == without_wall(exact)
+    assert main(["study", str(path), "--out", str(tmp_path / "o2"), "--adopt", str(other_seed)]) == 2
+    assert "matches no trial" in capsys.readouterr().err and not (tmp_path / "o2").exists()

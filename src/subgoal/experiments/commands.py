@@ -123,6 +123,10 @@ def _run_study(study, out: Path, args) -> int:
         if not trials:
             print(f"subgoal study: error: no trial of {study.name} matches {' '.join(args.only)}", file=sys.stderr)
             return 2
+    from subgoal.experiments.adopt import adopt_run, matching_trial
+    from subgoal.experiments.executors import trial_dir
+
+    adopted = [(source, *matching_trial(source, study.trials)) for source in args.adopt or []]
     out.mkdir(parents=True, exist_ok=True)
     previous = out / "study.yaml"
     if previous.is_file():
@@ -132,6 +136,9 @@ def _run_study(study, out: Path, args) -> int:
             print(f"subgoal study: error: {out} holds another study; choose another --out", file=sys.stderr)
             return 2
     save_spec(study, out)
+    for source, trial, test in adopted:
+        adopt_run(source, trial, test, trial_dir(out, trial))
+        print(f"  adopted  {trial.name} from {source} ({test.name})", flush=True)
     print(
         f"study {study.name}: {len(trials)} of {len(study.trials)} trials -> {out} ({args.backend} backend)", flush=True
     )
@@ -177,6 +184,14 @@ def _add_backend_options(p) -> None:
         action="append",
         metavar="PATTERN",
         help="run only the trials whose name matches this glob, e.g. 'rcvl-*' (repeatable); the report covers all",
+    )
+    p.add_argument(
+        "--adopt",
+        action="append",
+        type=Path,
+        metavar="RUN_DIR",
+        help="a finished longer run of a trial's configuration and seed, tested at the trial's horizon "
+        "(protocol.test_at), stands as that trial (repeatable)",
     )
 
 

@@ -1,0 +1,69 @@
+"""A longer finished run serves as a study trial: its first N episodes are an N-episode run.
+
+Training never reads its horizon (``protocol.episodes``), evaluations draw from their
+own streams, and a test at episode N (``protocol.test_at``) draws exactly as the final
+test of an N-episode run (tested), so a 50k-episode run tested at 25k is the 25k trial
+of the same configuration and seed. Adopting copies its config (with the trial's
+horizon), its metrics up to N and that test, and records where they came from in
+``adopted.json``; nothing is trained.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from dataclasses import replace
+from pathlib import Path
+
+from subgoal.errors import UsageError
+from subgoal.experiments.config import save_yaml, to_dict
+from subgoal.experiments.files import atomic_write_json, atomic_write_text
+from subgoal.experiments.setup import load_run_config
+from subgoal.experiments.study import Trial
+
+HORIZON_KEYS = ("episodes", "test_at")
+
+
+def _comparable(cfg) -> dict:
+    """A configuration without the keys that do not change what the first N episodes do."""
+    return to_dict(replace(cfg, protocol=replace(cfg.protocol, episodes=0, test_at=[])))
+
+
+def matching_trial(source: Path, trials: list[Trial]) -> tuple[Trial, Path]:
+    """The trial ``source`` can stand for, and the source's test file at the trial's horizon."""
+    cfg = load_run_config(source)
+    for trial in trials:
+        want = trial.config()
+        if _comparable(want) != _comparable(cfg):
+            continue
+        n = want.protocol.episodes
+        test = source / ("test.json" if n == cfg.protocol.episodes else f"test-ep{n}.json")
+        if not test.is_file():
+            raise UsageError(f"{source} matches trial {trial.name} but holds no test at episode {n} ({test.name})")
+        return trial, test
+    raise UsageError(f"{source} matches no trial of the study (configuration, seed, or horizon differ)")
+
+
+def adopt_run(source: Path, trial: Trial, test: Path, dest: Path) -> None:
+    """Write ``dest`` as the finished trial, from ``source``'s first episodes and ``test``."""
+    if dest.exists() and any(dest.iterdir()):
+        raise UsageError(f"{dest} already holds the trial {trial.name}; remove it to adopt {source}")
+    cfg = trial.config()
+    n = cfg.protocol.episodes
+    with (source / "metrics.csv").open(newline="") as fh:
+        reader = csv.DictReader(fh)
+        rows = [row for row in reader if int(row["episode"]) <= n]
+        fields = reader.fieldnames
+    if not rows or int(rows[-1]["episode"]) != n:
+        raise UsageError(f"{source}/metrics.csv does not reach episode {n}")
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=fields, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    result = json.loads(test.read_text())
+    dest.mkdir(parents=True, exist_ok=True)
+    save_yaml(cfg, dest / "config.yaml")
+    atomic_write_text(dest / "metrics.csv", text.getvalue())
+    atomic_write_json(dest / "adopted.json", {"source": str(source), "source_test": test.name, "episodes": n})
+    atomic_write_json(dest / "test.json", result)  # last: a trial with test.json is finished
