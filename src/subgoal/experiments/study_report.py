@@ -20,7 +20,7 @@ from subgoal.errors import UsageError
 from subgoal.experiments.config import load_yaml
 from subgoal.experiments.executors import trial_dir
 from subgoal.experiments.plots import bootstrap_band, read_metrics
-from subgoal.experiments.report import machine
+from subgoal.experiments.report import machine, sample_efficiency
 from subgoal.experiments.study import Study, parse_study
 
 BOOTSTRAP_REPS = 2000
@@ -111,7 +111,9 @@ def study_report(study_dir: Path) -> str:
         f"{len(results)} of {len(study.trials)} trials finished; episodes per trial {', '.join(map(str, episodes))}; "
         f"{wall / 60:.0f} min of training in all; machine: {machine()}. Each figure: mean over seeds "
         f"[95% stratified-bootstrap interval, rliable, {BOOTSTRAP_REPS} resamples]; IQM the interquartile mean; "
-        f"the test is {results[0]['test_episodes'] if results else '–'} greedy episodes per trial.",
+        f"the test is {results[0]['test_episodes'] if results else '–'} greedy episodes per trial. "
+        "Sample efficiency, median over seeds: the episode at which a 50-episode evaluation first reaches "
+        "0.9, and the first from which the mean of the last 10 evaluations (500 episodes) stays ≥ 0.95.",
         "",
     ]
     metrics_of = {
@@ -126,27 +128,34 @@ def study_report(study_dir: Path) -> str:
     thesis = study.thesis or {}
     lines += [
         "| condition | seeds | test success | success IQM | steps / optimal | mean steps (successes) | optimal "
-        "| subgoals | wall s / 1000 ep | thesis |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| subgoals | eval ≥ 0.9 at | ≥ 0.95 from | wall s / 1000 ep | thesis |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for condition in sorted(by_condition):
         rows = by_condition[condition]
         rs = [r for _, r in rows]
         subgoals = [r.get("subgoals_per_episode", float("nan")) for r in rs]
         per_k = np.median([1000 * r["wall_seconds"] / r["episodes_trained"] for r in rs])
+        reach, stay = np.array([sample_efficiency(trial_dir(study_dir, t)) for t, _ in rows]).T
         lines.append(
             f"| {condition} | {len(rs)} ({', '.join(str(t.seed) for t, _ in rows)}) "
             f"| {_fmt(est['success'].get(condition))} | {_fmt(est['success'].get(condition), 'iqm')} "
             f"| {_fmt(est['steps_over_optimal'].get(condition))} | {_fmt(est['mean_steps'].get(condition), digits=2)} "
             f"| {np.mean([r['optimal_mean_steps'] for r in rs]):.3f} "
-            f"| {'–' if np.isnan(subgoals).all() else f'{np.nanmean(subgoals):.2f}'} | {per_k:.1f} "
+            f"| {'–' if np.isnan(subgoals).all() else f'{np.nanmean(subgoals):.2f}'} "
+            f"| {_median_episode(reach)} | {_median_episode(stay)} | {per_k:.1f} "
             f"| {thesis.get(condition, '–')} |"
         )
-    if len(by_condition) > 1:
-        probs = improvement_probabilities({c: [r["success_rate"] for _, r in rows] for c, rows in by_condition.items()})
-        names = sorted(by_condition)
-        lines += ["", "Probability that the row's test success exceeds the column's (rliable), with 95% interval:", ""]
-        lines += ["| P(row > column) | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
+    by_world: dict[str, list[str]] = defaultdict(list)
+    for condition, rows in by_condition.items():
+        by_world[rows[0][0].env].append(condition)
+    for world, names in sorted(by_world.items()):
+        if len(names) < 2:
+            continue
+        names = sorted(names)
+        probs = improvement_probabilities({c: [r["success_rate"] for _, r in by_condition[c]] for c in names})
+        lines += ["", f"{world}: probability that the row's test success exceeds the column's (rliable), 95% interval:"]
+        lines += ["", "| P(row > column) | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
         for x in names:
             cells = ["–" if x == y else "{:.2f} [{:.2f}, {:.2f}]".format(*probs[(x, y)]) for y in names]
             lines.append(f"| {x} | " + " | ".join(cells) + " |")
@@ -158,6 +167,15 @@ def study_report(study_dir: Path) -> str:
     if missing:
         lines += ["", f"Not finished: {', '.join(t.name for t in missing)}"]
     return "\n".join(lines) + "\n"
+
+
+def _median_episode(episodes: np.ndarray) -> str:
+    """Median over seeds of an episode count; a seed that never got there counts as later than all."""
+    reached = episodes[~np.isnan(episodes)]
+    if len(reached) * 2 <= len(episodes):
+        return f"– ({len(reached)} of {len(episodes)})"
+    median = np.sort(np.where(np.isnan(episodes), np.inf, episodes))[(len(episodes) - 1) // 2]  # lower median
+    return f"{median:,.0f}" + ("" if len(reached) == len(episodes) else f" ({len(reached)} of {len(episodes)})")
 
 
 def _curves(study_dir: Path, study: Study, by_condition) -> Path | None:
