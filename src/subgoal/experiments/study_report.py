@@ -162,6 +162,15 @@ def study_report(study_dir: Path) -> str:
     figure = _curves(study_dir, study, by_condition)
     if figure:
         lines += ["", f"![learning curves]({figure.relative_to(study_dir)})"]
+    adopted = [
+        (t.name, json.loads((trial_dir(study_dir, t) / "adopted.json").read_text()))
+        for rows in by_condition.values()
+        for t, _ in rows
+        if (trial_dir(study_dir, t) / "adopted.json").is_file()
+    ]
+    if adopted:
+        lines += ["", "Adopted trials (`subgoal study --adopt`: a longer run's first episodes and its test there):"]
+        lines += [f"- {name}: {a['source']} ({a['source_test']})" for name, a in sorted(adopted)]
     if failed:
         lines += ["", "Failed trials:"] + [f"- {t.name}: {err}" for t, err in failed]
     if missing:
