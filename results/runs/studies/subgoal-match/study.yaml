@@ -1,0 +1,16 @@
+name: subgoal-match
+description: RCVL with subgoals reached by exact pose (thesis) or by cell, FourRooms
+  15x15, 3,000 episodes, 2 seeds, 200-episode test (the pose trials are the quick
+  main comparison's RCVL trials).
+algos:
+- rcvl
+envs:
+- FourRooms-15x15
+seeds: 2
+episodes: 3000
+set:
+  protocol.test_episodes: 200
+grid:
+  agent.subgoal_match:
+  - pose
+  - cell
