@@ -33,3 +33,30 @@ def test_encodings():
     assert np.allclose(onehot.states([p]).numpy(), [[1.0, 3 / 14, 0, 0, 0, 1]])
     pos = Encoder(World(resolve_layout("FourRooms-15x15"), "position"), "onehot")
     assert pos.goal_dim == 2 and pos.pose_dim == 6
+
+
+def test_numpy_critic_scores_equal_the_torch_critics_and_follow_updates():
+    from subgoal.learners.sac import GoalSAC, SACConfig
+
+    world = World(resolve_layout("FourRooms-10x10"), "pose")
+    rng = np.random.default_rng(0)
+    torch.manual_seed(0)
+    sac = GoalSAC(world, SACConfig(hidden=(32, 32), batch_size=16), rng)
+    n = 40
+    states, subgoals, goals = (rng.integers(0, world.n_poses, n) for _ in range(3))
+    rewards = -(np.arange(n) % 5).astype(np.float32)
+    sac.store(states, sac.grid_ids(subgoals), rewards, states, goals, np.ones(n, dtype=bool))
+
+    def torch_scores():
+        with torch.no_grad():
+            actions = sac.action_table[torch.from_numpy(sac.grid_ids(subgoals))]
+            return sac.critics(torch.cat([sac._sg(states, goals), actions], 1)).squeeze(2).numpy()
+
+    for _ in range(2):  # before and after gradient steps: the numpy copy must follow the weights
+        q1, q2 = torch_scores()
+        np.testing.assert_allclose(sac.q_values(states, subgoals, goals, "q1"), q1, rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(
+            sac.q_values(states, subgoals, goals, "min"), np.minimum(q1, q2), rtol=1e-5, atol=1e-5
+        )
+        np.testing.assert_allclose(sac.q_values(states, subgoals, goals, "mean"), (q1 + q2) / 2, rtol=1e-5, atol=1e-5)
+        sac.update(3)

@@ -33,8 +33,9 @@ class ProtocolConfig:
         test_at: Episodes at which to run an extra full test, written to ``test-ep{N}.json``
             (one 50k run then gives the thesis's 25k and 50k figures).
         max_episode_steps: The world's step limit; null keeps 4 * (width + height), 120 at 15x15.
-        torch_threads: Torch intra-op threads. 1 is fastest for these small networks on this machine
-            (benchmarks/train_speed.py).
+        torch_threads: Torch intra-op threads, and numpy's BLAS threads (RCVL scores its candidates
+            with numpy). 1 is fastest for these small networks on this machine
+            (benchmarks/train_speed.py), and runs of a study share the cores.
     """
 
     episodes: int = 25_000

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 
 from subgoal.algorithms import build_algorithm
 from subgoal.errors import CheckpointError, UsageError
@@ -99,6 +100,7 @@ class Trainer:
         self.out = Path(out)
         self.quiet = quiet
         torch.set_num_threads(cfg.protocol.torch_threads)
+        threadpool_limits(cfg.protocol.torch_threads, user_api="blas")  # OpenBLAS would take every core
         self.world = make_world(cfg)
         self.oracle = Oracle(self.world)
         self.algo = build_algorithm(cfg.algo, self.world, cfg.agent, cfg.seed)

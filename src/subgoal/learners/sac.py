@@ -140,6 +140,10 @@ class GoalSAC:
         grid = np.stack(np.unravel_index(np.arange(int(np.prod(self._dims))), self._dims[::-1]), axis=1)[:, ::-1]
         self.action_table = torch.from_numpy(grid.astype(np.float32) + 0.5) / self.box
         self._v_params, self._vt_params = list(self.v.parameters()), list(self.v_target.parameters())
+        self._pose_np, self._goal_np = self.encoder.pose_table.numpy(), self.encoder.goal_table.numpy()
+        self._action_np = self.action_table.numpy()
+        self._numpy_critics: list[tuple[np.ndarray, np.ndarray]] = []
+        self._numpy_key: int | None = None
         self.gradient_steps = 0
 
     # --- acting -----------------------------------------------------------------------
@@ -170,18 +174,32 @@ class GoalSAC:
             return -1, grid
         return (cell * N_DIRS + int(coords[2]) if self.world.goal_mode == "pose" else cell), grid
 
-    @torch.no_grad()
     def q_values(self, states, subgoals, goals, which: str = "min") -> np.ndarray:
         """Q(s, subgoal, g) for arrays of state, subgoal and goal ids, one batched evaluation.
 
-        ``which``: ``"min"`` of the twin critics, ``"q1"``, or ``"mean"``.
+        ``which``: ``"min"`` of the twin critics, ``"q1"``, or ``"mean"``. RCVL scores a
+        vicinity with this at every proposal, so it runs on a numpy copy of the critics
+        (refreshed after every gradient step): a few dozen candidates cost microseconds
+        instead of torch's per-call overhead.
         """
-        actions = self.action_table[torch.from_numpy(self.grid_ids(subgoals))]
-        x = torch.cat([self._sg(states, goals), actions], 1)
-        q1, q2 = self.critics(x).squeeze(2)
+        if self._numpy_key != self.gradient_steps:
+            self._numpy_critics = [
+                (w.detach().numpy().copy(), b.detach().numpy().copy())
+                for w, b in zip(self.critics.weights, self.critics.biases)
+            ]
+            self._numpy_key = self.gradient_steps
+        states, goals = np.asarray(states, dtype=np.int64), np.asarray(goals, dtype=np.int64)
+        x = np.concatenate(
+            [self._pose_np[states], self._goal_np[goals], self._action_np[self.grid_ids(subgoals)]], axis=1
+        )
+        h = x[None]
+        *hidden, (w_out, b_out) = self._numpy_critics
+        for w, b in hidden:
+            h = np.maximum(h @ w + b, 0.0)
+        q1, q2 = (h @ w_out + b_out)[..., 0]
         if which == "q1":
-            return q1.numpy()
-        return (torch.minimum(q1, q2) if which == "min" else (q1 + q2) / 2).numpy()
+            return q1
+        return np.minimum(q1, q2) if which == "min" else (q1 + q2) / 2
 
     @torch.no_grad()
     def state_value(self, states, goals) -> np.ndarray:
@@ -262,3 +280,4 @@ class GoalSAC:
             self.optimizers[name].load_state_dict(sd)
         self.buffer.load_state_dict(state["buffer"])
         self.gradient_steps = int(state["gradient_steps"])
+        self._numpy_key = None  # new weights: the numpy copy is stale
