@@ -1,0 +1,32 @@
+name: main-comparison
+description: "The thesis's comparison (\xA75.4, Tables 5.4 and 5.5): DDQN, DDQN+HER,\
+  \ LRGP and RCVL in the Empty room and FourRooms 15x15, 25k episodes each, 5 seeds\
+  \ for RCVL and 3 for the rest, with the thesis protocol (50 greedy evaluation episodes\
+  \ every 50, a 1000-episode final test). Every algorithm gets the same task, 3-D\
+  \ (pose) goals: LRGP runs its 3-D variant here (its original 2-D goals are an easier\
+  \ task). RCRL's own study is rcrl.yaml: its successes use manual positioning and\
+  \ are not comparable."
+algos:
+- ddqn
+- ddqn-her
+- lrgp
+- rcvl
+algo_set:
+  lrgp:
+    agent.goal_mode: pose
+envs:
+- Empty-15x15
+- FourRooms-15x15
+seeds: 3
+seeds_per_algo:
+  rcvl: 5
+episodes: 25000
+thesis:
+  ddqn-FourRooms-15x15: success 0.10 at 25k, 0.22 at 50k, test 0.23 (Table 5.5)
+  ddqn-her-FourRooms-15x15: success 0.22 at 25k, 0.44 at 50k, test 0.44 (Table 5.5)
+  lrgp-FourRooms-15x15: success 0.72 at 25k, 0.80 at 50k, test 0.85 (Table 5.5)
+  rcvl-FourRooms-15x15: success 0.96 at 25k, 0.97 at 50k, test 0.98 (Table 5.5)
+  ddqn-Empty-15x15: 12.72 steps (Table 5.4)
+  ddqn-her-Empty-15x15: 12.86 steps (Table 5.4)
+  lrgp-Empty-15x15: 17.04 steps (Table 5.4)
+  rcvl-Empty-15x15: 13.76 steps (Table 5.4)

@@ -1,0 +1,18 @@
+name: value-estimation
+description: "RCVL with the value-estimation targets of \xA74.5.4 (a tuple's target\
+  \ is the critic's Q where it rates the detour above V) against the Monte-Carlo targets,\
+  \ FourRooms 15x15, 3,000 episodes, 2 seeds, 200-episode test. The thesis reports\
+  \ that the variant did not learn. (In the archived run the Monte-Carlo trials are\
+  \ the subgoal-match study's cell trials, the same configuration and seeds.)"
+algos:
+- rcvl
+envs:
+- FourRooms-15x15
+seeds: 2
+episodes: 3000
+set:
+  protocol.test_episodes: 200
+grid:
+  agent.value_estimation:
+  - false
+  - true
