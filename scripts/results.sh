@@ -26,7 +26,7 @@ OUT=docs/results.md
     fi
     if [ "$group" = acceptance ]; then
       echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"
-      echo "\`--set agent.subgoal_match=pose\`); \`rcvl-cell-FourRooms-15x15\` is the current default (cell), when finished."
+      echo "\`--set agent.subgoal_match=pose\`); RCVL with today's default (cell) is the main comparison's (below)."
     fi
     echo
     $S report "$RUNS"/* | sed '1,2d'
@@ -38,6 +38,13 @@ OUT=docs/results.md
       echo
     fi
   done
+  echo "## Studies"
+  echo
+  echo "Main comparison: the RCVL trials trained with the code of commit 9cedf4f, which scored vicinity"
+  echo "candidates with a torch call; since cca6913 they are scored on a numpy copy of the critics (the same"
+  echo "maths, equal to 1e-5: tests/test_networks.py). rcvl-FourRooms-15x15-s0 ran its first 19,100 episodes in"
+  echo "the session before and resumed from that checkpoint (a resumed run equals an uninterrupted one: tested)."
+  echo
   for study in results/runs/studies/*/; do
     [ -f "$study/study.yaml" ] || continue
     $S report "$study" | sed "s#](figures/#](../${study}figures/#"
