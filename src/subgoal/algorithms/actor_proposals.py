@@ -24,13 +24,7 @@ class ActorProposals(GoalStackHierarchy):
         self.allowed = np.zeros(world.n_goals, dtype=bool)
 
     def propose(self, state, target, train, memo):
-        noise = None
-        if not train and memo.pop("refused", False):
-            noise = memo["rng"].integers(-1, 2, size=self.high.n_act)
-        subgoal, action = self.high.propose(state, target, deterministic=not train, noise=noise)
-        if not train and (subgoal < 0 or not self.allowed[subgoal]):
-            memo["refused"] = True
-        return subgoal, action
+        return self.actor_proposal(state, target, train, memo, lambda sg: sg < 0 or not self.allowed[sg])
 
     def is_legal(self, state, subgoal, target, explore):
         if not super().is_legal(state, subgoal, target, explore):

@@ -159,6 +159,18 @@ class GoalStackHierarchy(Algorithm):
         ``memo`` lives for one episode (e.g. LRGP's noisy re-proposal); at test time
         ``memo["rng"]`` is the evaluation's random stream."""
 
+    def actor_proposal(self, state: int, target: int, train: bool, memo: dict, refused) -> tuple[int, int]:
+        """The SAC actor's proposal: sampled in training, deterministic at test. At test, after a
+        proposal ``refused(subgoal)`` rejects, the next one is perturbed by integer offsets in
+        {-1, 0, 1} drawn from the evaluation's stream (LRGP's remedy) instead of repeating it."""
+        noise = None
+        if not train and memo.pop("refused", False):
+            noise = memo["rng"].integers(-1, 2, size=self.high.n_act)
+        subgoal, action = self.high.propose(state, target, deterministic=not train, noise=noise)
+        if not train and refused(subgoal):
+            memo["refused"] = True
+        return subgoal, action
+
     def is_legal(self, state: int, subgoal: int, target: int, explore: bool) -> bool:
         """Thesis §4.3.3: a proposal on the cell of the current state or target is worthless.
 

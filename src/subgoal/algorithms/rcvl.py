@@ -107,16 +107,8 @@ class RCVL(GoalStackHierarchy):
         candidates = self.vicinity.candidates(self._cell(target))
         if self.cfg.exclude_current_cell and len(candidates):
             candidates = candidates[candidates // N_DIRS != state // N_DIRS]
-        if len(candidates) == 0:  # an unknown vicinity: ask the actor
-            # At test the actor is deterministic; after a proposal onto a wall the next one is
-            # perturbed (LRGP's remedy) with the evaluation's stream, instead of repeating it.
-            noise = None
-            if not train and memo.pop("wall", False):
-                noise = memo["rng"].integers(-1, 2, size=self.high.n_act)
-            subgoal, action = self.high.propose(state, target, deterministic=not train, noise=noise)
-            if not train and subgoal < 0:
-                memo["wall"] = True
-            return subgoal, action
+        if len(candidates) == 0:  # an unknown vicinity: ask the actor; at test a wall proposal is not repeated
+            return self.actor_proposal(state, target, train, memo, lambda sg: sg < 0)
         n = len(candidates)
         q = self.high.q_values(np.full(n, state), candidates, np.full(n, target), self.cfg.candidate_q)
         best = int(candidates[int(np.argmax(q))])  # ties: the lowest pose id
