@@ -22,8 +22,6 @@ from subgoal.experiments.files import atomic_write_json, atomic_write_text
 from subgoal.experiments.setup import load_run_config
 from subgoal.experiments.study import Trial
 
-HORIZON_KEYS = ("episodes", "test_at")
-
 
 def _comparable(cfg) -> dict:
     """A configuration without the keys that do not change what the first N episodes do."""

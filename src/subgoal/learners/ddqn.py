@@ -13,7 +13,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from subgoal.learners.networks import Encoder, EncodingName, mlp, validate_learner
+from subgoal.learners.networks import Encoder, EncodingName, mlp, numpy_forward, validate_learner
 from subgoal.learners.replay import ReplayBuffer
 from subgoal.worlds.core import N_ACTIONS, World
 
@@ -136,10 +136,7 @@ class GoalDDQN:
             ]
             self._numpy_version = self.version
         h = np.concatenate([self._pose_np[pose], self._goal_np[goal]])
-        *hidden, (w_out, b_out) = self._numpy_layers
-        for w, b in hidden:
-            h = np.maximum(h @ w + b, 0.0)
-        return int(np.argmax(h @ w_out + b_out))
+        return int(np.argmax(numpy_forward(self._numpy_layers, h)))
 
     # --- learning -------------------------------------------------------------------
     def store(self, state, action, reward, next_state, goal, done) -> None:

@@ -46,6 +46,15 @@ def mlp(n_in: int, hidden: tuple[int, ...], n_out: int) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+def numpy_forward(layers: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarray:
+    """An MLP's forward pass on numpy copies of its ``(weight, bias)`` layers (ReLU between them):
+    a handful of samples costs microseconds, where a torch call costs its fixed overhead."""
+    *hidden, (w_out, b_out) = layers
+    for w, b in hidden:
+        x = np.maximum(x @ w + b, 0.0)
+    return x @ w_out + b_out
+
+
 class EnsembleMLP(nn.Module):
     """``k`` independent MLPs of one shape evaluated together with batched matrix products.
 

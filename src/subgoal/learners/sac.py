@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from subgoal.learners.networks import Encoder, EncodingName, EnsembleMLP, mlp, validate_learner
+from subgoal.learners.networks import Encoder, EncodingName, EnsembleMLP, mlp, numpy_forward, validate_learner
 from subgoal.learners.replay import ReplayBuffer
 from subgoal.worlds.core import N_DIRS, World
 
@@ -192,11 +192,7 @@ class GoalSAC:
         x = np.concatenate(
             [self._pose_np[states], self._goal_np[goals], self._action_np[self.grid_ids(subgoals)]], axis=1
         )
-        h = x[None]
-        *hidden, (w_out, b_out) = self._numpy_critics
-        for w, b in hidden:
-            h = np.maximum(h @ w + b, 0.0)
-        q1, q2 = (h @ w_out + b_out)[..., 0]
+        q1, q2 = numpy_forward(self._numpy_critics, x[None])[..., 0]  # both critics: batched over axis 0
         if which == "q1":
             return q1
         return np.minimum(q1, q2) if which == "min" else (q1 + q2) / 2
