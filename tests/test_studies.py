@@ -150,6 +150,21 @@ def test_interval_estimates_on_fixed_data():
     assert est["b"]["mean"] == pytest.approx(0.3) and est["b"]["mean_ci"] == pytest.approx((0.3, 0.3))
 
 
+def test_intervals_are_reproducible_and_leave_the_global_generator_alone():
+    # rliable resamples with numpy's global generator: two reports of the same data must still agree
+    scores = {"a": np.array([0.1, 0.4, 0.45, 0.9, 0.95]), "b": np.array([0.2, 0.8, 0.5])}
+    np.random.seed(123)
+    expected_next = np.random.random()
+    np.random.seed(123)
+    first = interval_estimates(scores)
+    np.random.seed(7)  # a different global state must not change the intervals
+    second = interval_estimates(scores)
+    assert first["a"]["mean_ci"] == second["a"]["mean_ci"] and first["b"]["iqm_ci"] == second["b"]["iqm_ci"]
+    np.random.seed(123)
+    improvement_probabilities(scores)
+    assert np.random.random() == expected_next
+
+
 def test_probability_of_improvement_on_fixed_data():
     probs = improvement_probabilities({"x": np.array([3.0, 5.0]), "y": np.array([1.0, 4.0]), "z": np.array([3.0, 5.0])})
     assert probs[("x", "y")][0] == pytest.approx(0.75)  # 3 of the 4 pairs favour x

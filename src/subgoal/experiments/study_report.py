@@ -8,6 +8,7 @@ curves with bootstrap bands. Everything is computed from the trials' files.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import warnings
@@ -24,6 +25,22 @@ from subgoal.experiments.report import machine, sample_efficiency
 from subgoal.experiments.study import Study, parse_study
 
 BOOTSTRAP_REPS = 2000
+BOOTSTRAP_SEED = 0
+
+
+@contextlib.contextmanager
+def _seeded_rliable():
+    """rliable's stratified bootstrap draws its resampling indices with ``np.random.choice``, from numpy's
+    global generator, whatever ``random_state`` says: seed it for the call, then put the caller's state back,
+    so that a report is the same every time it is made and leaves no trace in the caller's randomness."""
+    saved = np.random.get_state()
+    np.random.seed(BOOTSTRAP_SEED)
+    try:
+        with warnings.catch_warnings():  # rliable hands arch a random_state, which arch 7 deprecates
+            warnings.simplefilter("ignore", FutureWarning)
+            yield np.random.RandomState(BOOTSTRAP_SEED)
+    finally:
+        np.random.set_state(saved)
 
 
 def interval_estimates(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS) -> dict[str, dict]:
@@ -36,9 +53,8 @@ def interval_estimates(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS
     def aggregate(x):
         return np.array([metrics.aggregate_mean(x), metrics.aggregate_iqm(x)])
 
-    with warnings.catch_warnings():  # rliable hands arch a random_state, which arch 7 deprecates
-        warnings.simplefilter("ignore", FutureWarning)
-        points, cis = rly.get_interval_estimates(data, aggregate, reps=reps, random_state=np.random.RandomState(0))
+    with _seeded_rliable() as random_state:
+        points, cis = rly.get_interval_estimates(data, aggregate, reps=reps, random_state=random_state)
     return {
         k: {"mean": points[k][0], "mean_ci": tuple(cis[k][:, 0]), "iqm": points[k][1], "iqm_ci": tuple(cis[k][:, 1])}
         for k in data
@@ -61,10 +77,9 @@ def improvement_probabilities(groups: dict[str, np.ndarray], reps: int = BOOTSTR
                 ]
     if not pairs:
         return {}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)
+    with _seeded_rliable() as random_state:
         points, cis = rly.get_interval_estimates(
-            pairs, metrics.probability_of_improvement, reps=reps, random_state=np.random.RandomState(0)
+            pairs, metrics.probability_of_improvement, reps=reps, random_state=random_state
         )
     out = {}
     for k in pairs:
