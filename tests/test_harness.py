@@ -199,6 +199,25 @@ def test_cli_eval_plot_render_and_envs(tmp_path, capsys):
     assert "Simple-MiniGrid-FourRooms-15x15-v0" in capsys.readouterr().out
 
 
+def test_eval_with_test_time_options_leaves_the_run_alone(tmp_path, capsys):
+    run = train(tmp_path, "rcvl", algo="rcvl", episodes=25)
+    before = {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()}
+    out = tmp_path / "thesis-test.json"
+    argv = ["eval", str(run), "--episodes", "20", "--set", "agent.shortcut=never", "--set", "agent.retry_stuck=false"]
+    assert main([*argv, "--out", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert result["test_options"] == {"shortcut": "never", "retry_stuck": False} and result["test_episodes"] == 20
+    assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == before
+    capsys.readouterr()
+    for bad in ("protocol.test_episodes=5", "agent.radius=2", "agent.shortcut=sometimes"):
+        assert main(["eval", str(run), "--set", bad]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("subgoal") and "\n" not in err
+    flat = train(tmp_path, "flat", episodes=25)
+    assert main(["eval", str(flat), "--set", "agent.shortcut=test"]) == 2  # a flat DDQN has no goal stack
+    assert "unknown config key" in capsys.readouterr().err
+
+
 def test_ddqn_her_learns_empty_5x5(tmp_path):
     """A real learning run: fixed seed, 600 episodes, greedy test success >= 0.9."""
     run = train(tmp_path, "learn", episodes=600, extra=["--set", "protocol.test_episodes=200"])

@@ -13,7 +13,7 @@ from subgoal.hierarchy.relabel import mc_tuples
 from subgoal.hierarchy.vicinity import VicinityMemory
 from subgoal.learners.schedules import EpsilonConfig
 from subgoal.worlds import Oracle, World, resolve_layout
-from subgoal.worlds.core import FORWARD, TURN_LEFT
+from subgoal.worlds.core import FORWARD, N_DIRS, TURN_LEFT
 
 
 def test_mc_worked_example_gives_the_seven_tuples():
@@ -153,17 +153,71 @@ def test_subgoal_choice_takes_the_best_candidate_and_falls_back():
     scores = {cands[0]: -3.0, cands[1]: -1.5, cands[2]: -2.0}
     algo.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
     state = world.pose_id(0, 0, 0)
-    assert algo.propose(state, target, train=True, memo={})[0] == cands[1]
+    assert algo.propose(state, target, train=True, memo=algo.episode_memo([target]))[0] == cands[1]
     calls = []
     answers = iter([(-1, 5), (7, 0)])
     algo.high.propose = lambda s, g, deterministic, noise=None: calls.append((deterministic, noise)) or next(answers)
-    memo = {"rng": np.random.default_rng(0)}
+    memo = algo.episode_memo([world.pose_id(3, 3, 0)], np.random.default_rng(0))
     assert algo.propose(state, world.pose_id(3, 3, 0), train=False, memo=memo) == (-1, 5)
     assert algo.propose(state, world.pose_id(3, 3, 0), train=False, memo=memo) == (7, 0)
     assert calls[0] == (True, None)  # deterministic fallback at test time
     assert calls[1][0] and calls[1][1] is not None  # after a wall, a perturbed one
     on_cell = world.pose_id(10, 9, 3)  # the current state's cell is never proposed
-    assert algo.propose(on_cell, target, train=True, memo={})[0] == cands[2]
+    assert algo.propose(on_cell, target, train=True, memo=algo.episode_memo([target]))[0] == cands[2]
+    # nor a candidate on the cell of a stack entry (exclude_stack), nor one a stuck run failed towards
+    memo = algo.episode_memo([target, cands[1]])
+    assert algo.propose(state, target, train=True, memo=memo)[0] == cands[2]
+    memo = algo.episode_memo([target])
+    memo["avoid"].add((state, cands[1] // N_DIRS))
+    assert algo.propose(state, target, train=True, memo=memo)[0] == cands[2]
+    algo.cfg.exclude_stack = False
+    assert algo.propose(state, target, train=True, memo=algo.episode_memo([target, cands[1]]))[0] == cands[1]
+
+
+def test_shortcut_drops_the_subgoals_above_the_deepest_entry_reachable_now():
+    algo, world = make_rcvl()
+    s, g, a, b, c = (world.pose_id(x, 0, 0) for x in (0, 12, 9, 6, 3))
+    algo.reachable.add_run([s, a])
+    stack = [g, a, b, c]
+    algo._take_shortcut(s, stack, algo.episode_memo(stack))
+    assert stack == [g, a]
+    algo.reachable.add_run([s, g])
+    stack = [g, a, b, c]
+    memo = algo.episode_memo(stack)
+    memo["avoid"].add((s, g // N_DIRS))  # a greedy run from s went nowhere towards g: not a shortcut
+    algo._take_shortcut(s, stack, memo)
+    assert stack == [g, a]
+
+
+@pytest.mark.parametrize(
+    "mode, calls", [("never", []), ("test", [False]), ("always", [True, False])], ids=["never", "test", "always"]
+)
+def test_shortcut_modes_say_when_it_is_taken(mode, calls):
+    algo, world = make_rcvl(shortcut=mode)
+    algo.low.act = OptimalLow(world).act
+    start, goal = world.pose_id(0, 0, 0), world.pose_id(3, 0, 0)
+    algo.reachable.add_run([start, goal])
+    seen = []
+    algo._take_shortcut = lambda state, stack, memo: seen.append(memo["rng"] is None)
+    for train in (True, False):
+        algo.run_episode(start, goal, eps=0.0, train=train, test_rng=None if train else np.random.default_rng(0))
+    assert seen == calls  # True: a training episode (no evaluation stream), False: a test episode
+
+
+@pytest.mark.parametrize("retry", [False, True], ids=["thesis", "retry_stuck"])
+def test_a_stuck_test_run_fails_or_goes_round_its_target(retry):
+    algo, world = make_rcvl(retry_stuck=retry)
+    optimal = OptimalLow(world)
+    start, goal, detour = world.pose_id(0, 0, 0), world.pose_id(3, 0, 0), world.pose_id(1, 1, 0)
+    algo.low.act = lambda pose, target: TURN_LEFT if (pose, target) == (start, goal) else optimal.act(pose, target)
+    for a, b in ((start, goal), (start, detour), (detour, goal)):
+        algo.reachable.add_run([a, b])
+    algo.vicinity.members[goal // N_DIRS, detour] = True
+    rec = algo.run_episode(start, goal, eps=0.0, train=False, test_rng=np.random.default_rng(0))
+    if retry:
+        assert rec.success and rec.proposals == 1 and rec.solution[0] == rec.solution[1] == start
+    else:
+        assert not rec.success and rec.failure == "stuck" and rec.proposals == 0
 
 
 def test_preliminary_acquisition_round_and_flat_shapes():
@@ -213,7 +267,7 @@ def test_value_estimation_targets_replace_returns_where_the_critic_rates_the_det
 
 @pytest.mark.parametrize("match,steps", [("pose", 20), ("cell", 12)])
 def test_subgoals_reached_by_pose_or_by_cell(match, steps):
-    algo, world = make_rcvl(subgoal_match=match)
+    algo, world = make_rcvl(subgoal_match=match, shortcut="never")
     algo.low.act = OptimalLow(world).act
     start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
     sg1, sg2 = world.pose_id(8, 0, 2), world.pose_id(4, 0, 2)  # waypoints facing the wrong way

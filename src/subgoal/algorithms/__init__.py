@@ -45,6 +45,8 @@ _FLAT_ORIGINAL = {
 # Hierarchies: the thesis protocol (Tables A.1-A.4 as written, 50k episodes), and the
 # original code's choices where they differ (original-code.md §2.0-2.3).
 _HIER_THESIS = {
+    "agent.shortcut": "never",
+    "agent.retry_stuck": False,
     "agent.low.hidden": [128, 128, 128, 128],
     "agent.low.encoding": "raw",
     "agent.high.encoding": "raw",
@@ -52,6 +54,8 @@ _HIER_THESIS = {
     "protocol.episodes": 50_000,
 }
 _HIER_ORIGINAL = {
+    "agent.shortcut": "never",
+    "agent.retry_stuck": False,
     "agent.low.hidden": [256, 256],
     "agent.low.encoding": "raw",
     "agent.high.encoding": "raw",
@@ -84,8 +88,13 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
         RCVLConfig,
         {
             "default": {},
-            "thesis": _HIER_THESIS,
-            "original": {**_HIER_ORIGINAL, "agent.candidate_q": "q1", "agent.exclude_current_cell": False},
+            "thesis": {**_HIER_THESIS, "agent.exclude_stack": False},
+            "original": {
+                **_HIER_ORIGINAL,
+                "agent.candidate_q": "q1",
+                "agent.exclude_current_cell": False,
+                "agent.exclude_stack": False,
+            },
         },
         "RCVL: subgoals chosen by value from a learned vicinity memory",
     ),

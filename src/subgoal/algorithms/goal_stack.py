@@ -4,6 +4,7 @@ One episode, top to bottom (line numbers of Algorithm 4):
 
     s <- start; solution <- [s]; goal_stack <- [g]                           (4-7)
     loop:
+        [shortcut: drop the entries above the deepest one reachable now]   (ours)
         target <- goal_stack[-1]                                            (9)
         if not (is_reachable(s, target) or explore with prob. epsilon):      (10-11)
             if more than H_h proposals: fail ("proposals")                  (12-13)
@@ -12,6 +13,8 @@ One episode, top to bottom (line numbers of Algorithm 4):
                 penalty of -H_h; else push it                               (16-17)
         else:
             low run from s towards target (H_l budget)                      (19-29)
+            [retry_stuck, test: a run that went nowhere marks its target
+                unreachable from s and drops it if it is a subgoal]         (ours)
             solution.append(s); is_reachable gets the run's pairs           (30)
             pop every stack entry the run's end achieves                    (25-26)
             stack empty: success; world time-out: fail                      (31-33)
@@ -38,6 +41,8 @@ from subgoal.learners.sac import GoalSAC, SACConfig
 from subgoal.learners.schedules import EpsilonConfig
 from subgoal.worlds.core import N_DIRS, World
 
+SHORTCUTS = ("never", "test", "always")
+
 
 @dataclass
 class HierarchyConfig:
@@ -63,6 +68,13 @@ class HierarchyConfig:
             turns that the path does not need). The episode's goal always needs its exact pose.
         low_learning: Whether the low level learns during training (thesis §5.2.2: always).
         goal_mode: ``"pose"`` (3-D goals, the thesis) or ``"position"`` (the original LRGP).
+        shortcut: Ours, not in the thesis: before each decision, target the deepest goal-stack
+            entry already reachable in one run and drop the subgoals above it. ``"never"`` (the
+            thesis), ``"test"`` (greedy episodes only) or ``"always"``.
+        retry_stuck: Ours, test only: a greedy low run that ends where it began marks its target
+            unreachable from there (a subgoal is dropped, the goal gets a subgoal in front of
+            it; an actor proposer perturbs its next proposal) instead of failing the episode.
+            Proposals stay bounded by H_h and steps by the world's limit. Off: the thesis.
     """
 
     low: DDQNConfig = field(default_factory=DDQNConfig)
@@ -77,6 +89,8 @@ class HierarchyConfig:
     subgoal_match: str = "pose"
     low_learning: bool = True
     goal_mode: str = "pose"
+    shortcut: str = "never"
+    retry_stuck: bool = False
 
     def validate(self) -> None:
         self.low.validate("low.")
@@ -95,6 +109,8 @@ class HierarchyConfig:
             raise ValueError(f"high_reward must be 'runs' or 'steps', got {self.high_reward!r}")
         if self.mc_variant not in MC_VARIANTS:
             raise ValueError(f"mc_variant must be one of {', '.join(MC_VARIANTS)}, got {self.mc_variant!r}")
+        if self.shortcut not in SHORTCUTS:
+            raise ValueError(f"shortcut must be one of {', '.join(SHORTCUTS)}, got {self.shortcut!r}")
 
 
 @dataclass
@@ -159,6 +175,12 @@ class GoalStackHierarchy(Algorithm):
         ``memo`` lives for one episode (e.g. LRGP's noisy re-proposal); at test time
         ``memo["rng"]`` is the evaluation's random stream."""
 
+    @staticmethod
+    def episode_memo(stack: list[int], test_rng=None) -> dict:
+        """What one episode's decisions share: the goal stack, the evaluation's random stream, and the
+        (state, cell) pairs a greedy run failed to move towards (``retry_stuck``)."""
+        return {"rng": test_rng, "stack": stack, "avoid": set()}
+
     def actor_proposal(self, state: int, target: int, train: bool, memo: dict, refused) -> tuple[int, int]:
         """The SAC actor's proposal: sampled in training, deterministic at test. At test, after a
         proposal ``refused(subgoal)`` rejects, the next one is perturbed by integer offsets in
@@ -179,6 +201,16 @@ class GoalStackHierarchy(Algorithm):
 
     def _cell(self, goal: int) -> int:
         return int(self.world.goal_cell(goal))
+
+    def _one_run_away(self, state: int, target: int, memo: dict) -> bool:
+        """Algorithm 4 l. 10's is_reachable, less the targets a greedy run from ``state`` failed to move towards."""
+        return self.reachable.contains(state, target) and (state, self._cell(target)) not in memo["avoid"]
+
+    def _take_shortcut(self, state: int, stack: list[int], memo: dict) -> None:
+        for depth in range(len(stack) - 1):
+            if self._one_run_away(state, stack[depth], memo):
+                del stack[depth + 1 :]
+                return
 
     def high_rewards(self, tuples: dict[str, np.ndarray]) -> np.ndarray:
         """The high-level targets of Monte-Carlo tuples: the observed returns."""
@@ -237,12 +269,15 @@ class GoalStackHierarchy(Algorithm):
         proposals = 0
         log, penalties = LowLog(), []
         frames = [(s, [])] if record_frames else None
-        memo: dict = {"rng": test_rng}
+        memo = self.episode_memo(stack, test_rng)
+        shortcut = cfg.shortcut == "always" or (cfg.shortcut == "test" and not train)
         failure = SUCCESS
         while True:
+            if shortcut:
+                self._take_shortcut(s, stack, memo)
             target = stack[-1]  # l. 9
             explore = train and rng.random() < eps
-            if not (self.reachable.contains(s, target) or explore):  # l. 10-11
+            if not (self._one_run_away(s, target, memo) or explore):  # l. 10-11
                 proposals += 1
                 if proposals > cfg.high_horizon:  # l. 12-13
                     failure = PROPOSALS
@@ -278,6 +313,11 @@ class GoalStackHierarchy(Algorithm):
             if end != s:
                 chain.append(end)
                 chain_steps.append(log.steps)
+            elif not train and cfg.retry_stuck:
+                memo["avoid"].add((s, self._cell(target)))
+                memo["refused"] = True
+                if len(stack) > 1:
+                    stack.pop()
             elif not train:
                 failure = STUCK
             while stack and self._reached(end, stack[-1], final=len(stack) == 1):  # l. 25-26

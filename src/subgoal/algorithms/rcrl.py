@@ -60,6 +60,8 @@ class RCRLConfig(HierarchyConfig):
             raise ValueError(f"max_resample must be >= 0, got {self.max_resample}")
         if self.goal_mode != "pose":
             raise ValueError("RCRL proposes 3-D starting states: goal_mode must be 'pose'")
+        if self.shortcut != "never" or self.retry_stuck:
+            raise ValueError("RCRL keeps a list of starting states, not a stack: shortcut and retry_stuck do not apply")
 
 
 class RCRL(ActorProposals):

@@ -64,6 +64,11 @@ class RCVLConfig(HierarchyConfig):
         exclude_current_cell: Leave candidates on the current state's cell out of the argmax
             (they would be penalised); the original proposed them and was penalised again
             and again until exploration broke the loop.
+        exclude_stack: Ours: leave candidates on the cell of any goal-stack entry out too, in
+            training and test; proposing one only closes a cycle that ends when the H_h
+            proposals are spent (the thesis and the original allow it).
+        shortcut, retry_stuck: See ``HierarchyConfig``; on for RCVL by default (test time only),
+            off in ``--preset thesis`` and ``--preset original``.
         value_estimation: §4.5.4's variant: a tuple's target is Q(s, a, g) where the critic
             rates the detour above V(s, g), else the Monte-Carlo return.
         preliminary: Algorithm 7.
@@ -78,11 +83,14 @@ class RCVLConfig(HierarchyConfig):
 
     high: SACConfig = field(default_factory=lambda: SACConfig(policy_every=5))
     subgoal_match: str = "cell"
+    shortcut: str = "test"
+    retry_stuck: bool = True
 
     radius: int = 1
     symmetric: bool = False
     candidate_q: CandidateQ = "min"
     exclude_current_cell: bool = True
+    exclude_stack: bool = True
     value_estimation: bool = False
     preliminary: PreliminaryConfig = field(default_factory=PreliminaryConfig)
 
@@ -105,8 +113,13 @@ class RCVL(GoalStackHierarchy):
     # Algorithm 6 -----------------------------------------------------------------------
     def propose(self, state, target, train, memo):
         candidates = self.vicinity.candidates(self._cell(target))
-        if self.cfg.exclude_current_cell and len(candidates):
-            candidates = candidates[candidates // N_DIRS != state // N_DIRS]
+        excluded = {cell for s, cell in memo["avoid"] if s == state}
+        if self.cfg.exclude_current_cell:
+            excluded.add(state // N_DIRS)
+        if self.cfg.exclude_stack:
+            excluded.update(self._cell(entry) for entry in memo["stack"])
+        if excluded and len(candidates):
+            candidates = candidates[~np.isin(candidates // N_DIRS, list(excluded))]
         if len(candidates) == 0:  # an unknown vicinity: ask the actor; at test a wall proposal is not repeated
             return self.actor_proposal(state, target, train, memo, lambda sg: sg < 0)
         n = len(candidates)

@@ -65,14 +65,34 @@ def print_result(result: dict) -> None:
             print(f"{key:<{width}}  {text}")
 
 
+# Agent options that change only how a trained agent decides, so a checkpoint can be tested with them.
+TEST_TIME_OPTIONS = ("shortcut", "retry_stuck", "exclude_stack")
+
+
 def _cmd_eval(args: argparse.Namespace) -> int:
+    from subgoal.errors import UsageError
+    from subgoal.experiments.config import apply, parse_set
+    from subgoal.experiments.files import atomic_write_json
     from subgoal.experiments.trainer import Trainer
 
+    options = parse_set(args.set or [])
+    agent = options.get("agent", {})
+    if set(options) - {"agent"} or not isinstance(agent, dict) or set(agent) - set(TEST_TIME_OPTIONS):
+        allowed = ", ".join(f"agent.{k}" for k in TEST_TIME_OPTIONS)
+        raise UsageError(f"eval --set takes only the test-time options {allowed}")
     trainer = Trainer.load(args.run, quiet=True)
     if trainer.episode == 0:
         print(f"subgoal eval: error: {args.run} has no checkpoint yet", file=sys.stderr)
         return 2
+    apply(trainer.cfg, options)
+    try:
+        trainer.cfg.validate()
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     result = trainer.final_test(episodes=args.episodes, seed=args.seed, write=False)
+    result["test_options"] = agent
+    if args.out:
+        atomic_write_json(args.out, result)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -226,6 +246,13 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--episodes", type=int, default=1000, help="test episodes (default 1000)")
     p.add_argument("--seed", type=int, default=None, help="seed of the test draws (default: the run's seed)")
     p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help=f"test with a changed decision option, agent.{{{','.join(TEST_TIME_OPTIONS)}}}; the run is untouched",
+    )
+    p.add_argument("--out", type=Path, help="also write the test result (JSON) here")
     p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("plot", help="learning curves of one or more runs (mean and 95%% band)")
