@@ -222,3 +222,25 @@ def test_a_longer_run_tested_at_the_horizon_is_adopted_as_the_trial_it_contains(
     assert without_wall(trial) == without_wall(exact)
     assert main(["study", str(path), "--out", str(tmp_path / "o2"), "--adopt", str(other_seed)]) == 2
     assert "matches no trial" in capsys.readouterr().err and not (tmp_path / "o2").exists()
+
+
+def test_reproduce_runs_the_main_comparison_then_rcrl(tmp_path, monkeypatch, capsys):
+    from subgoal.experiments import commands
+
+    ran = []
+    monkeypatch.setattr(commands, "_run_study", lambda study, out, args: ran.append((study.name, out)) or 0)
+    assert main(["reproduce", "--out", str(tmp_path)]) == 0
+    assert ran == [("main-comparison", tmp_path / "main-comparison"), ("rcrl", tmp_path / "rcrl")]
+    ran.clear()
+    assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 0
+    assert ran == [("main-comparison-quick", tmp_path / "main-comparison-quick")]
+    ran.clear()
+    assert main(["reproduce", "--only", "rcrl-*", "--out", str(tmp_path)]) == 0
+    assert [name for name, _ in ran] == ["rcrl"]
+    ran.clear()
+    capsys.readouterr()
+    for argv in (["--only", "ppo-*"], ["--adopt", str(tmp_path)]):
+        assert main(["reproduce", *argv, "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("subgoal reproduce: error:") and "\n" not in err
+    assert ran == []

@@ -132,17 +132,21 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _selected(study, only: list[str] | None) -> list:
+    if not only:
+        return study.trials
+    return [t for t in study.trials if any(fnmatch.fnmatchcase(t.name, pattern) for pattern in only)]
+
+
 def _run_study(study, out: Path, args) -> int:
     from subgoal.experiments.executors import run_trials
     from subgoal.experiments.study import save_spec
     from subgoal.experiments.study_report import study_report
 
-    trials = study.trials
-    if args.only:
-        trials = [t for t in trials if any(fnmatch.fnmatchcase(t.name, pattern) for pattern in args.only)]
-        if not trials:
-            print(f"subgoal study: error: no trial of {study.name} matches {' '.join(args.only)}", file=sys.stderr)
-            return 2
+    trials = _selected(study, args.only)
+    if not trials:
+        print(f"subgoal study: error: no trial of {study.name} matches {' '.join(args.only)}", file=sys.stderr)
+        return 2
     from subgoal.experiments.adopt import adopt_run, matching_trial
     from subgoal.experiments.executors import trial_dir
 
@@ -187,15 +191,32 @@ def _cmd_study(args: argparse.Namespace) -> int:
     return _run_study(study, args.out or Path("runs") / "studies" / study.name, args)
 
 
+# The thesis's main comparison; RCRL's successes use manual positioning, so it keeps a study and report of its own.
+REPRODUCE = ("main-comparison", "rcrl")
+REPRODUCE_QUICK = ("main-comparison-quick",)
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from subgoal.experiments.study import load_study
 
-    study = load_study("main-comparison-quick" if args.quick else "main-comparison")
-    return _run_study(study, args.out or Path("runs") / "studies" / study.name, args)
+    if args.adopt:
+        print("subgoal reproduce: error: --adopt is for one study: use subgoal study NAME --adopt", file=sys.stderr)
+        return 2
+    studies = [load_study(name) for name in (REPRODUCE_QUICK if args.quick else REPRODUCE)]
+    if args.only and not any(_selected(study, args.only) for study in studies):
+        print(f"subgoal reproduce: error: no trial matches {' '.join(args.only)}", file=sys.stderr)
+        return 2
+    parent = args.out or Path("runs") / "studies"
+    status = 0
+    for study in studies:
+        if args.only and not _selected(study, args.only):
+            continue
+        status = max(status, _run_study(study, parent / study.name, args))
+    return status
 
 
-def _add_backend_options(p) -> None:
-    p.add_argument("--out", type=Path, help="study directory (default runs/studies/NAME)")
+def _add_backend_options(p, out_help: str = "study directory (default runs/studies/NAME)") -> None:
+    p.add_argument("--out", type=Path, help=out_help)
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="local process pool (default) or Ray")
     p.add_argument("--address", help="address of a running Ray cluster (default: start Ray on this machine)")
     p.add_argument("--workers", type=int, help="trials at a time (default: one per core)")
@@ -273,7 +294,12 @@ def add_experiment_commands(sub) -> None:
     _add_backend_options(p)
     p.set_defaults(func=_cmd_study)
 
-    p = sub.add_parser("reproduce", help="the thesis's main comparison end to end (--quick: a 15-minute scale)")
-    p.add_argument("--quick", action="store_true", help="the small scale: minutes, still showing the ranking")
+    p = sub.add_parser(
+        "reproduce", help="the thesis's main comparison and RCRL's study end to end (--quick: a 15-minute scale)"
+    )
+    p.add_argument(
+        "--quick", action="store_true", help="the main comparison at a small scale, still showing the ranking"
+    )
     _add_backend_options(p)
+    p.set_defaults(out=None)
     p.set_defaults(func=_cmd_reproduce)
