@@ -30,6 +30,7 @@ from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint, s
 from subgoal.experiments.config import TrainConfig, save_yaml
 from subgoal.experiments.evaluation import EVAL_STREAM, TEST_STREAM, evaluate
 from subgoal.experiments.files import atomic_write_json, atomic_write_text
+from subgoal.experiments.report import machine
 from subgoal.worlds import Oracle, World, resolve_layout
 
 METRIC_COLUMNS = [
@@ -257,6 +258,7 @@ class Trainer:
             "wall_seconds": round(self.wall_seconds, 2),
             "test_wall_seconds": round(time.perf_counter() - tic, 2),
             "env_steps": self.env_steps,
+            "machine": machine(),  # where this process trained and tested (a resumed run: its last part)
         }
         if write:
             atomic_write_json(self.out / "test.json", result)
