@@ -250,3 +250,21 @@ def test_print_config_shows_every_key_and_writes_nothing(tmp_path, capsys):
     cfg = yaml.safe_load(capsys.readouterr().out)
     assert cfg["agent"]["radius"] == 3 and cfg["agent"]["preliminary"]["repetitions"] == 5
     assert not (tmp_path / "x").exists()
+
+
+def test_a_run_saved_before_an_option_existed_loads_as_it_ran(tmp_path):
+    import yaml
+
+    from subgoal.experiments.config import save_yaml
+    from subgoal.experiments.setup import load_run_config, resolve_config
+
+    cfg = resolve_config("rcvl", env="Empty-5x5")
+    assert (cfg.agent.shortcut, cfg.agent.exclude_stack, cfg.agent.retry_stuck) == ("test", True, True)
+    save_yaml(cfg, tmp_path / "config.yaml")
+    assert load_run_config(tmp_path).agent.shortcut == "test"  # saved with the key: as saved
+    data = yaml.safe_load((tmp_path / "config.yaml").read_text())
+    for key in ("shortcut", "exclude_stack", "retry_stuck"):
+        del data["agent"][key]
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(data))
+    old = load_run_config(tmp_path).agent  # saved before the keys: the behaviour it trained with
+    assert (old.shortcut, old.exclude_stack, old.retry_stuck) == ("never", False, False)

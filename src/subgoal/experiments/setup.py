@@ -51,6 +51,11 @@ def resolve_config(
     return cfg
 
 
+# Agent keys added after runs had been saved without them, with the value that reproduces those runs: a saved
+# config that lacks one ran before it existed, so it gets this value, not today's default.
+LEGACY_AGENT_VALUES: dict[str, Any] = {"shortcut": "never", "retry_stuck": False, "exclude_stack": False}
+
+
 def load_run_config(run_dir: Path) -> TrainConfig:
     path = Path(run_dir) / "config.yaml"
     if not path.is_file():
@@ -61,6 +66,9 @@ def load_run_config(run_dir: Path) -> TrainConfig:
         raise UsageError(f"{str(path)!r} names no algorithm")
     entry = algorithm_entry(algo)
     cfg = TrainConfig(algo=algo, agent=entry.default_config())
+    saved_agent = data.get("agent") if isinstance(data.get("agent"), dict) else {}
+    legacy = {k: v for k, v in LEGACY_AGENT_VALUES.items() if k not in saved_agent and hasattr(cfg.agent, k)}
+    apply(cfg, {"agent": legacy})
     apply(cfg, data)
     cfg.validate()
     return cfg
