@@ -8,13 +8,19 @@ end-of-episode relabelling (vicinity, Monte-Carlo tuples, hindsight), the
 low-level DDQN updates and the high-level SAC updates. Prints ms per episode,
 the share of each part and the implied seconds per 1000 episodes (evaluations
 excluded; they add about 1 ms per training episode).
+
+With ``--ops``, first profiles 20 episodes' worth of updates (SAC's and DDQN's) with the torch
+profiler, prints the ops that take the most self time, and times the same updates one after the
+other against the DDQN's in a second thread of the process (1 torch thread each), medians of 5.
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 from collections import defaultdict
+from concurrent.futures import ThreadPoolExecutor
 
 import torch
 
@@ -34,18 +40,53 @@ def timed(table: dict, name: str, fn):
     return wrapper
 
 
+def median_ms(fn, repeats: int) -> float:
+    times = []
+    for _ in range(5):
+        tic = time.perf_counter()
+        for _ in range(repeats):
+            fn()
+        times.append((time.perf_counter() - tic) / repeats)
+    return 1000 * statistics.median(times)
+
+
+def profile_updates(algo, episodes: int = 20) -> None:
+    from torch.profiler import ProfilerActivity, profile
+
+    def one_after_the_other():
+        algo.high.update()
+        algo.low.update()
+
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        for _ in range(episodes):
+            one_after_the_other()
+    print(prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=15))
+    pool = ThreadPoolExecutor(1, initializer=torch.set_num_threads, initargs=(1,))
+
+    def in_two_threads():
+        low = pool.submit(algo.low.update)
+        algo.high.update()
+        low.result()
+
+    seq, par = median_ms(one_after_the_other, episodes), median_ms(in_two_threads, episodes)
+    print(f"updates of one episode: {seq:.1f} ms one after the other, {par:.1f} ms in two threads ({seq / par:.2f}x)\n")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--algo", default="rcvl", choices=["rcvl", "lrgp", "rcrl"])
     parser.add_argument("--env", default="FourRooms-15x15")
     parser.add_argument("--episodes", type=int, default=400)
     parser.add_argument("--warmup", type=int, default=300)
+    parser.add_argument("--ops", action="store_true", help="also profile the updates op by op, and in two threads")
     args = parser.parse_args()
     torch.set_num_threads(1)
     cfg = resolve_config(args.algo, env=args.env)
     algo = build_algorithm(args.algo, make_world(cfg), cfg.agent, 0)
     for ep in range(args.warmup):
         algo.train_episode(ep)
+    if args.ops:
+        profile_updates(algo)
     parts: dict[str, float] = defaultdict(float)
     algo.run_episode = timed(parts, "episode (acting, proposals, low runs)", algo.run_episode)
     algo.end_of_episode = timed(parts, "relabelling (vicinity, Monte Carlo, HER)", algo.end_of_episode)
