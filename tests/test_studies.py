@@ -244,3 +244,11 @@ def test_reproduce_runs_the_main_comparison_then_rcrl(tmp_path, monkeypatch, cap
         err = capsys.readouterr().err.strip()
         assert err.startswith("subgoal reproduce: error:") and "\n" not in err
     assert ran == []
+
+
+def test_a_report_names_its_directory_when_it_is_not_the_study_name(tmp_path):
+    for folder in ("tiny", "tiny-session-1"):
+        (tmp_path / folder).mkdir()
+        write_study(tmp_path / folder, TINY)
+    assert study_report(tmp_path / "tiny").startswith("## Study `tiny`\n")
+    assert study_report(tmp_path / "tiny-session-1").startswith("## Study `tiny` (in `tiny-session-1`)\n")

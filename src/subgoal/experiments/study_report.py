@@ -116,7 +116,8 @@ def study_report(study_dir: Path) -> str:
             failed.append((trial, (folder / "error.txt").read_text().strip().splitlines()[-1]))
         else:
             missing.append(trial)
-    lines = [f"## Study `{study.name}`", ""]
+    where = "" if study_dir.name == study.name else f" (in `{study_dir.name}`)"
+    lines = [f"## Study `{study.name}`{where}", ""]
     if study.description:
         lines += [study.description, ""]
     results = [r for rows in by_condition.values() for _, r in rows]
