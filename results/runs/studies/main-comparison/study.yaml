@@ -5,7 +5,9 @@ description: "The thesis's comparison (\xA75.4, Tables 5.4 and 5.5): DDQN, DDQN+
   \ every 50, a 1000-episode final test). Every algorithm gets the same task, 3-D\
   \ (pose) goals: LRGP runs its 3-D variant here (its original 2-D goals are an easier\
   \ task). RCRL's own study is rcrl.yaml: its successes use manual positioning and\
-  \ are not comparable."
+  \ are not comparable. RCVL decides as the thesis does (no shortcuts through the\
+  \ goal stack, stack cells allowed, a stuck greedy run fails): the archived trials\
+  \ ran before those options existed; RCVL with them is the study rcvl-improved."
 algos:
 - ddqn
 - ddqn-her
@@ -14,6 +16,10 @@ algos:
 algo_set:
   lrgp:
     agent.goal_mode: pose
+  rcvl:
+    agent.shortcut: never
+    agent.exclude_stack: false
+    agent.retry_stuck: false
 envs:
 - Empty-15x15
 - FourRooms-15x15
