@@ -50,8 +50,8 @@ OUT=docs/results.md
   echo "candidates with a torch call; since cca6913 they are scored on a numpy copy of the critics (the same"
   echo "maths, equal to 1e-5: tests/test_networks.py). rcvl-FourRooms-15x15-s0 ran its first 19,100 episodes in"
   echo "the session before and resumed from that checkpoint (a resumed run equals an uninterrupted one: tested)."
-  echo "The \`rcvl-improved\` trials ran at nice 10 beside two to three other runs: their wall-clock is not a speed"
-  echo "figure (the main comparison's RCVL trials, two runs on two cores, are)."
+  echo "\`rcvl-improved\` seeds 0-1 ran at nice 10 beside two to three other runs: their wall-clock is not a speed"
+  echo "figure; seeds 2-3 ran two on the two cores (1,131 and 1,163 s), as the main comparison's RCVL trials."
   echo
   for study in results/runs/studies/*/; do
     [ -f "$study/study.yaml" ] || continue
