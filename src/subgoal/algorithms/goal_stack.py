@@ -204,7 +204,8 @@ class GoalStackHierarchy(Algorithm):
 
     def _one_run_away(self, state: int, target: int, memo: dict) -> bool:
         """Algorithm 4 l. 10's is_reachable, less the targets a greedy run from ``state`` failed to move towards."""
-        return self.reachable.contains(state, target) and (state, self._cell(target)) not in memo["avoid"]
+        avoid = memo["avoid"]  # empty in training: no cell lookup on the hot path
+        return self.reachable.contains(state, target) and not (avoid and (state, self._cell(target)) in avoid)
 
     def _take_shortcut(self, state: int, stack: list[int], memo: dict) -> None:
         for depth in range(len(stack) - 1):

@@ -203,16 +203,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         print("subgoal reproduce: error: --adopt is for one study: use subgoal study NAME --adopt", file=sys.stderr)
         return 2
     studies = [load_study(name) for name in (REPRODUCE_QUICK if args.quick else REPRODUCE)]
-    if args.only and not any(_selected(study, args.only) for study in studies):
+    studies = [study for study in studies if _selected(study, args.only)]
+    if not studies:
         print(f"subgoal reproduce: error: no trial matches {' '.join(args.only)}", file=sys.stderr)
         return 2
     parent = args.out or Path("runs") / "studies"
-    status = 0
-    for study in studies:
-        if args.only and not _selected(study, args.only):
-            continue
-        status = max(status, _run_study(study, parent / study.name, args))
-    return status
+    return max(_run_study(study, parent / study.name, args) for study in studies)
 
 
 def _add_backend_options(p, out_help: str = "study directory (default runs/studies/NAME)") -> None:
@@ -300,6 +296,5 @@ def add_experiment_commands(sub) -> None:
     p.add_argument(
         "--quick", action="store_true", help="the main comparison at a small scale, still showing the ranking"
     )
-    _add_backend_options(p)
-    p.set_defaults(out=None)
+    _add_backend_options(p, "parent of the study directories (default runs/studies)")
     p.set_defaults(func=_cmd_reproduce)
