@@ -90,7 +90,7 @@ def main() -> None:
     parts: dict[str, float] = defaultdict(float)
     algo.run_episode = timed(parts, "episode (acting, proposals, low runs)", algo.run_episode)
     algo.end_of_episode = timed(parts, "relabelling (vicinity, Monte Carlo, HER)", algo.end_of_episode)
-    algo.low.update = timed(parts, "low DDQN updates (5 x batch 256)", algo.low.update)
+    algo.low.update_async = timed(parts, "low DDQN updates (5 x batch 256)", algo.low.update_async)
     algo.high.update = timed(parts, "high SAC updates (5 critic, actor/V per policy_every)", algo.high.update)
     steps = 0
     tic = time.perf_counter()

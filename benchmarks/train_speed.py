@@ -42,12 +42,12 @@ def step_flops(agent) -> float:
 
 def time_gradient_steps(agent, n: int = 200) -> float:
     for _ in range(20):
-        agent._gradient_step(agent.buffer.sample(agent.rng, agent.cfg.batch_size))
+        agent.steps.gradient_step(agent.buffer.sample(agent.rng, agent.cfg.batch_size))
     times = []
     for _ in range(5):
         tic = time.perf_counter()
         for _ in range(n // 5):
-            agent._gradient_step(agent.buffer.sample(agent.rng, agent.cfg.batch_size))
+            agent.steps.gradient_step(agent.buffer.sample(agent.rng, agent.cfg.batch_size))
         times.append((time.perf_counter() - tic) / (n // 5))
     return statistics.median(times)
 

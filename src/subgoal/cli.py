@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from subgoal.errors import UsageError
+from subgoal.errors import UpdateProcessError, UsageError
 
 
 def _cmd_envs(args: argparse.Namespace) -> int:
@@ -79,6 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     except (UsageError, ValueError) as exc:
         print(f"subgoal {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except UpdateProcessError as exc:
+        print(f"subgoal {args.command}: error: {exc}; resume the run to continue from its checkpoint", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"subgoal {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -7,3 +7,8 @@ class UsageError(Exception):
 
 class CheckpointError(UsageError):
     """A checkpoint that is missing, corrupt, or from another run."""
+
+
+class UpdateProcessError(RuntimeError):
+    """The process running a learner's updates failed or is gone: one line and exit status 1
+    (the run resumes from its newest checkpoint)."""

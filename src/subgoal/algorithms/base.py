@@ -6,6 +6,7 @@ protocol (when to evaluate, what to log, checkpoints). They meet here.
 
 from __future__ import annotations
 
+import copy
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -73,6 +74,8 @@ class Algorithm(ABC):
 
     name: ClassVar[str]
     hierarchical: ClassVar[bool] = False
+    # Whether some learner's updates can overlap the others' in a second process (the hierarchies').
+    update_process: ClassVar[bool] = False
     # Bumped whenever the layout of ``state_dict`` changes; checkpoints of another layout are refused.
     state_version: ClassVar[int] = 1
 
@@ -104,6 +107,14 @@ class Algorithm(ABC):
         """The exploration rate of an episode, for the logs."""
         return float("nan")
 
+    def start_update_process(self, threads: int) -> None:
+        """Run learner updates that are independent of the others in a process of their own
+        (``update_process`` says whether the algorithm has any); results do not change."""
+        raise NotImplementedError(f"{self.name} has no updates to move to another process")
+
+    def close(self) -> None:  # noqa: B027 - most algorithms have no update process to stop
+        """Stop any update process; the algorithm goes on in this process."""
+
     def prepare(self) -> int:
         """Work before the first episode (RCVL's preliminary acquisition); returns env steps used."""
         return 0
@@ -127,6 +138,9 @@ class Algorithm(ABC):
         }
 
     def load_state_dict(self, state: dict) -> None:
+        # torch's optimisers keep the given moment tensors rather than copies: without this copy an
+        # agent loaded from a state dict would go on writing into it
+        state = copy.deepcopy(state)
         self.load_learner_state(state["learners"])
         for name, rng in self.rngs.items():
             rng.bit_generator.state = state["rngs"][name]

@@ -151,6 +151,7 @@ class GoalStackHierarchy(Algorithm):
     """High-level SAC proposing subgoals onto a goal stack; goal-conditioned DDQN walking them."""
 
     hierarchical = True
+    update_process = True
     state_version = 2  # 2: twin critics stored as one ensemble
 
     def __init__(self, world: World, cfg: HierarchyConfig, seed: int):
@@ -354,8 +355,10 @@ class GoalStackHierarchy(Algorithm):
         start, goal = self.world.sample_start_goal(self.rngs["episodes"])
         record = self.run_episode(start, goal, self.cfg.epsilon(episode), train=True)
         self.end_of_episode(record)
-        high_loss = self.high.update()  # l. 38
-        low = self.low.update() if self.cfg.low_learning else UpdateStats()
+        # l. 38; the low level's steps run beside the high level's when they have a process of their own
+        low_steps = self.low.update_async() if self.cfg.low_learning else UpdateStats
+        high_loss = self.high.update()
+        low = low_steps()
         return EpisodeStats(
             success=record.success,
             steps=record.steps,
@@ -387,6 +390,12 @@ class GoalStackHierarchy(Algorithm):
             "low_replay": float(len(self.low.buffer)),
             "high_replay": float(len(self.high.buffer)),
         }
+
+    def start_update_process(self, threads: int) -> None:
+        self.low.run_updates_in_process(threads)
+
+    def close(self) -> None:
+        self.low.close()
 
     def learner_state(self) -> dict:
         return {"low": self.low.state_dict(), "high": self.high.state_dict(), "reachable": self.reachable.state_dict()}

@@ -36,6 +36,9 @@ class ProtocolConfig:
         torch_threads: Torch intra-op threads, and numpy's BLAS threads (RCVL scores its candidates
             with numpy). 1 is fastest for these small networks on this machine
             (benchmarks/train_speed.py), and runs of a study share the cores.
+        update_process: Hierarchies: the low level's gradient steps run in a second process, beside
+            the high level's, so one run uses two cores; results are the same
+            (benchmarks/update_process_speed.py). Off in studies, whose runs fill the cores already.
     """
 
     episodes: int = 25_000
@@ -46,6 +49,7 @@ class ProtocolConfig:
     test_at: tuple[int, ...] = ()
     max_episode_steps: int | None = None
     torch_threads: int = 1
+    update_process: bool = False
 
     def validate(self) -> None:
         for name in ("episodes", "eval_every", "eval_episodes", "test_episodes", "checkpoint_every", "torch_threads"):
@@ -73,8 +77,12 @@ class TrainConfig:
     agent: Any = None
 
     def validate(self) -> None:
+        from subgoal.algorithms import algorithm_entry
+
         self.protocol.validate()
         self.agent.validate()
+        if self.protocol.update_process and not algorithm_entry(self.algo).cls.update_process:
+            raise ValueError(f"protocol.update_process: {self.algo} has a single learner, nothing to run beside it")
 
 
 # --- conversion between dataclasses and plain data ------------------------------------

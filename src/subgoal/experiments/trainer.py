@@ -184,6 +184,8 @@ class Trainer:
             return json.loads((self.out / "test.json").read_text())
         writer = _tensorboard(self.out, purge_step=self.episode)
         bar = _progress(p.episodes, self.episode, self.cfg, self.quiet)
+        if p.update_process:
+            self.algo.start_update_process(p.torch_threads)
         try:
             tic = time.perf_counter()
             if self.episode == 0:
@@ -208,6 +210,7 @@ class Trainer:
                     self.wall_seconds += time.perf_counter() - tic
                     tic = time.perf_counter()
         finally:
+            self.algo.close()
             bar.close()
             writer.close()
         return self.final_test()

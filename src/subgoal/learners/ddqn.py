@@ -7,14 +7,17 @@ level of every hierarchy feed it transitions of pose and goal ids and call
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 from torch import nn
 
-from subgoal.learners.networks import Encoder, EncodingName, mlp, numpy_forward, validate_learner
+from subgoal.errors import UpdateProcessError
+from subgoal.learners.networks import Encoder, EncodingName, index_tensor, mlp, numpy_forward, validate_learner
 from subgoal.learners.replay import ReplayBuffer
+from subgoal.learners.update_process import UpdateProcess
 from subgoal.worlds.core import N_ACTIONS, World
 
 
@@ -67,6 +70,66 @@ class UpdateStats:
     extra: dict = field(default_factory=dict)
 
 
+class DDQNSteps:
+    """The DDQN's gradient steps on given minibatches: the online and target networks, their
+    optimiser and the TD target. Apart from the buffer and the acting, so that the steps can
+    run in another process on the same weights (``UpdateProcess``).
+
+    Args:
+        q, q_target: The online and target networks.
+        pose_table, goal_table: Input features by pose and goal id (``Encoder``).
+        cfg: Hyper-parameters (learning rate, weight decay, discount, tau).
+    """
+
+    def __init__(self, q: nn.Module, q_target: nn.Module, pose_table, goal_table, cfg: DDQNConfig):
+        self.q, self.q_target, self.cfg = q, q_target, cfg
+        self.pose_table, self.goal_table = pose_table, goal_table
+        self.optimizer = torch.optim.AdamW(q.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
+        self._online = list(q.parameters())
+        self._target = list(q_target.parameters())
+
+    def inputs(self, poses, goals) -> torch.Tensor:
+        return torch.cat([self.pose_table[index_tensor(poses)], self.goal_table[index_tensor(goals)]], dim=1)
+
+    @torch.no_grad()
+    def td_target(self, batch: dict[str, np.ndarray]) -> torch.Tensor:
+        """r + gamma * (1 - done) * Q_target(s', argmax_a Q_online(s', a)): Double DQN, the
+        online net picks the next action and the target net scores it."""
+        x_next = self.inputs(batch["next_state"], batch["goal"])
+        best = self.q(x_next).argmax(dim=1, keepdim=True)
+        next_q = self.q_target(x_next).gather(1, best).squeeze(1)
+        not_done = torch.from_numpy(~batch["done"]).float()
+        return torch.from_numpy(batch["reward"]) + self.cfg.gamma * not_done * next_q
+
+    def gradient_step(self, batch: dict[str, np.ndarray]):
+        target = self.td_target(batch)
+        x = self.inputs(batch["state"], batch["goal"])
+        action = torch.from_numpy(batch["action"].astype(np.int64))
+        q = self.q(x).gather(1, action.unsqueeze(1)).squeeze(1)
+        loss = nn.functional.mse_loss(q, target)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        with torch.no_grad():
+            torch._foreach_lerp_(self._target, self._online, self.cfg.tau)
+        return loss.detach(), q.detach().mean()
+
+    def run(self, batches: list[dict[str, np.ndarray]]) -> UpdateStats:
+        losses, qs = zip(*(self.gradient_step(batch) for batch in batches))
+        return UpdateStats(loss=float(torch.stack(losses).mean()), q_mean=float(torch.stack(qs).mean()))
+
+    # The runner interface GoalDDQN drives (UpdateProcess offers the same).
+    def submit(self, batches: list[dict[str, np.ndarray]]) -> Callable[[], UpdateStats]:
+        stats = self.run(batches)
+        return lambda: stats
+
+    def optimizer_state(self) -> dict:
+        return self.optimizer.state_dict()
+
+    def load_optimizer_state(self, state: dict) -> None:
+        self.optimizer.load_state_dict(state)
+
+
 class GoalDDQN:
     """Double DQN over (pose id, goal id) with its own replay buffer.
 
@@ -87,10 +150,9 @@ class GoalDDQN:
         self.q_target = mlp(n_in, tuple(cfg.hidden), N_ACTIONS)
         self.q_target.load_state_dict(self.q.state_dict())
         self.q_target.requires_grad_(False)
-        self.optimizer = torch.optim.AdamW(self.q.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
+        self.steps = DDQNSteps(self.q, self.q_target, self.encoder.pose_table, self.encoder.goal_table, cfg)
+        self._runner: DDQNSteps | UpdateProcess = self.steps
         self.buffer = ReplayBuffer(cfg.buffer_size, TRANSITION_FIELDS)
-        self._online = list(self.q.parameters())
-        self._target = list(self.q_target.parameters())
         self.version = 0  # bumped by every update; greedy caches key on it
         self._numpy_version = -1
         self._numpy_layers: list[tuple[np.ndarray, np.ndarray]] = []
@@ -100,7 +162,7 @@ class GoalDDQN:
 
     # --- acting -------------------------------------------------------------------
     def _inputs(self, poses, goals) -> torch.Tensor:
-        return torch.cat([self.encoder.states(poses), self.encoder.goals(goals)], dim=1)
+        return self.steps.inputs(poses, goals)
 
     @torch.no_grad()
     def q_values(self, poses, goals) -> np.ndarray:
@@ -144,47 +206,57 @@ class GoalDDQN:
 
     def update(self, n_steps: int | None = None) -> UpdateStats:
         """``n_steps`` gradient steps (default ``updates_per_episode``) on minibatches."""
+        return self.update_async(n_steps)()
+
+    def update_async(self, n_steps: int | None = None) -> Callable[[], UpdateStats]:
+        """Start ``n_steps`` gradient steps; the returned call waits for them and gives their stats.
+
+        The minibatches are drawn here, so the replay stream is the same wherever the steps run.
+        In this process the steps run at once; after ``run_updates_in_process`` they run in the
+        update process while the caller does other work. Act only after the returned call."""
         n_steps = self.cfg.updates_per_episode if n_steps is None else n_steps
         if len(self.buffer) == 0 or n_steps == 0:
-            return UpdateStats()
-        losses, qs = [], []
-        for _ in range(n_steps):
-            loss, q_mean = self._gradient_step(self.buffer.sample(self.rng, self.cfg.batch_size))
-            losses.append(loss)
-            qs.append(q_mean)
-        self.version += 1
-        return UpdateStats(loss=float(torch.stack(losses).mean()), q_mean=float(torch.stack(qs).mean()))
+            return UpdateStats
+        batches = [self.buffer.sample(self.rng, self.cfg.batch_size) for _ in range(n_steps)]
+        pending = self._runner.submit(batches)
+
+        def finish() -> UpdateStats:
+            stats = pending()
+            self.gradient_steps += n_steps
+            self.version += 1
+            return stats
+
+        return finish
+
+    def run_updates_in_process(self, threads: int) -> None:
+        """From now on the gradient steps run in a child process on the same (shared) weights."""
+        if isinstance(self._runner, DDQNSteps):
+            self._runner = UpdateProcess(self.steps, threads)
+
+    def close(self) -> None:
+        """Stop the update process, if any; the learner goes on updating in this process."""
+        runner = self._runner
+        if not isinstance(runner, UpdateProcess):
+            return
+        try:
+            state = runner.optimizer_state()
+        except UpdateProcessError:  # already reported; the dead runner stays, so any later update says so
+            runner.close()
+            return
+        runner.close()
+        self._runner = self.steps
+        self.steps.load_optimizer_state(state)
 
     @torch.no_grad()
     def td_target(self, batch: dict[str, np.ndarray]) -> torch.Tensor:
-        """r + gamma * (1 - done) * Q_target(s', argmax_a Q_online(s', a)): Double DQN, the
-        online net picks the next action and the target net scores it."""
-        x_next = self._inputs(batch["next_state"], batch["goal"])
-        best = self.q(x_next).argmax(dim=1, keepdim=True)
-        next_q = self.q_target(x_next).gather(1, best).squeeze(1)
-        not_done = torch.from_numpy(~batch["done"]).float()
-        return torch.from_numpy(batch["reward"]) + self.cfg.gamma * not_done * next_q
-
-    def _gradient_step(self, batch: dict[str, np.ndarray]):
-        target = self.td_target(batch)
-        x = self._inputs(batch["state"], batch["goal"])
-        action = torch.from_numpy(batch["action"].astype(np.int64))
-        q = self.q(x).gather(1, action.unsqueeze(1)).squeeze(1)
-        loss = nn.functional.mse_loss(q, target)
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        self.optimizer.step()
-        with torch.no_grad():
-            torch._foreach_lerp_(self._target, self._online, self.cfg.tau)
-        self.gradient_steps += 1
-        return loss.detach(), q.detach().mean()
+        return self.steps.td_target(batch)
 
     # --- checkpointing --------------------------------------------------------------
     def state_dict(self) -> dict:
         return {
             "q": self.q.state_dict(),
             "q_target": self.q_target.state_dict(),
-            "optimizer": self.optimizer.state_dict(),
+            "optimizer": self._runner.optimizer_state(),
             "buffer": self.buffer.state_dict(),
             "gradient_steps": self.gradient_steps,
         }
@@ -192,7 +264,7 @@ class GoalDDQN:
     def load_state_dict(self, state: dict) -> None:
         self.q.load_state_dict(state["q"])
         self.q_target.load_state_dict(state["q_target"])
-        self.optimizer.load_state_dict(state["optimizer"])
+        self._runner.load_optimizer_state(state["optimizer"])
         self.buffer.load_state_dict(state["buffer"])
         self.gradient_steps = int(state["gradient_steps"])
         self.version += 1

@@ -118,13 +118,14 @@ class Encoder:
         self.goal_dim = self.goal_table.shape[1]
 
     def states(self, ids) -> torch.Tensor:
-        return self.pose_table[_index(ids)]
+        return self.pose_table[index_tensor(ids)]
 
     def goals(self, ids) -> torch.Tensor:
-        return self.goal_table[_index(ids)]
+        return self.goal_table[index_tensor(ids)]
 
 
-def _index(ids) -> torch.Tensor:
+def index_tensor(ids) -> torch.Tensor:
+    """Ids as an int64 tensor for indexing a feature table."""
     if isinstance(ids, torch.Tensor):
         return ids
     return torch.from_numpy(np.ascontiguousarray(ids, dtype=np.int64))

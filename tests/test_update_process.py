@@ -1,0 +1,104 @@
+"""The low level's gradient steps in a second process (protocol.update_process)."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+import torch
+from helpers import metrics_without_wall, train
+
+from subgoal.algorithms import build_algorithm
+from subgoal.cli import main
+from subgoal.errors import UpdateProcessError
+from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint
+from subgoal.experiments.setup import resolve_config
+from subgoal.experiments.trainer import identity, make_world
+
+
+def _leaves(tree, prefix=""):
+    if isinstance(tree, dict):
+        for key, value in tree.items():
+            yield from _leaves(value, f"{prefix}/{key}")
+    else:
+        yield prefix, tree
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, torch.Tensor):
+        return torch.equal(a, b)
+    if isinstance(a, np.ndarray):
+        return np.array_equal(a, b)
+    return a == b
+
+
+def test_a_run_with_the_update_process_is_the_same_run(tmp_path):
+    """Every metric, the test and every weight, optimiser moment and random state of the
+    checkpoint agree with the run in one process."""
+    sets = ("--set", "protocol.update_process=true")
+    alone = train(tmp_path, "alone", algo="rcvl", env="FourRooms-5x5", episodes=75)
+    beside = train(tmp_path, "beside", algo="rcvl", env="FourRooms-5x5", episodes=75, extra=sets)
+    assert metrics_without_wall(alone) == metrics_without_wall(beside)
+    ta, tb = (json.loads((r / "test.json").read_text()) for r in (alone, beside))
+    assert {k: v for k, v in ta.items() if "wall" not in k} == {k: v for k, v in tb.items() if "wall" not in k}
+    cfg = resolve_config("rcvl", env="FourRooms-5x5")
+    (_, sa), (_, sb) = (load_checkpoint(latest_checkpoint(r / "checkpoints"), identity(cfg)) for r in (alone, beside))
+    la, lb = dict(_leaves(sa["algorithm"])), dict(_leaves(sb["algorithm"]))
+    assert la.keys() == lb.keys() and any("low/optimizer/state" in k for k in la)
+    assert [k for k in la if not _same(la[k], lb[k])] == []
+
+
+def _trained_rcvl(episodes: int):
+    cfg = resolve_config("rcvl", env="FourRooms-5x5")
+    algo = build_algorithm("rcvl", make_world(cfg), cfg.agent, 0)
+    for e in range(episodes):
+        algo.train_episode(e)
+    return algo
+
+
+def test_state_goes_in_and_out_of_the_update_process():
+    """A checkpoint taken while the child owns the optimiser carries its moments; one loaded
+    while it runs reaches it; after close the learner updates in its own process again."""
+    algo = _trained_rcvl(5)
+    algo.start_update_process(1)
+    try:
+        for e in range(5, 10):
+            algo.train_episode(e)
+        state = copy.deepcopy(algo.state_dict())  # a state dict holds the live tensors
+        steps = state["learners"]["low"]["optimizer"]["state"][0]["step"]
+        assert float(steps) == algo.low.gradient_steps > 0
+        twin = _trained_rcvl(0)
+        twin.start_update_process(1)
+        twin.load_state_dict(state)
+        # torch's generator is one per process: each agent's episode starts from the saved one
+        for agent in (algo, twin):
+            torch.set_rng_state(state["torch_rng"])
+            agent.train_episode(10)
+        assert torch.equal(algo.low.q[0].weight, twin.low.q[0].weight)
+        twin.close()
+        twin.load_state_dict(state)
+        twin.train_episode(10)  # in this process now, from the same state: the same step
+        assert torch.equal(algo.low.q[0].weight, twin.low.q[0].weight)
+    finally:
+        algo.close()
+
+
+def test_a_dead_update_process_is_reported_not_hidden():
+    algo = _trained_rcvl(3)
+    algo.start_update_process(1)
+    algo.low._runner._process.kill()
+    algo.low._runner._process.join()
+    with pytest.raises(UpdateProcessError, match="update process stopped"):
+        algo.train_episode(3)
+    algo.close()  # does not raise a second time ...
+    with pytest.raises(UpdateProcessError):  # ... and never falls back to stale optimiser state
+        algo.low.update()
+
+
+def test_update_process_needs_a_hierarchy(tmp_path, capsys):
+    args = ["train", "--algo", "ddqn", "--env", "Empty-5x5", "--out", str(tmp_path / "r"), "--quiet"]
+    assert main([*args, "--set", "protocol.update_process=true"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "single learner" in err
