@@ -1,12 +1,20 @@
 #!/usr/bin/env bash
 # Copies run directories from runs/ (untracked, lost with the work tree) into results/runs/ (tracked):
-# for a finished run its config, metrics and tests; for an unfinished one everything, checkpoints
-# included, so that a later session can continue it with `subgoal train --resume results/runs/...`.
+# for a finished run its config, metrics and tests. With --unfinished, an unfinished run is copied
+# whole, checkpoints included (tens of MB each: once, not every session), so that a later session
+# can continue it with `subgoal train --resume results/runs/...`; without it, unfinished runs are
+# listed and left alone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+unfinished=false
+[ "${1:-}" = --unfinished ] && unfinished=true
 for run in runs/*/*/ runs/studies/*/trials/*/; do
   run=${run%/}
   [ -f "$run/config.yaml" ] || continue
+  if [ ! -f "$run/test.json" ] && [ "$unfinished" = false ]; then
+    echo "unfinished, not archived: $run"
+    continue
+  fi
   dest=results/$run
   rm -rf "$dest"
   mkdir -p "$dest"

@@ -9,7 +9,9 @@ OUT=${OUT:-runs/demo-rcvl-FourRooms-15x15}
 if [ -f "$OUT/config.yaml" ]; then
   .venv/bin/subgoal train --resume "$OUT"
 else
-  .venv/bin/subgoal train --algo rcvl --env FourRooms-15x15 --episodes 10000 --seed 0 --out "$OUT"
+  # the low level's gradient steps in a second process: one run on two cores, the same results
+  .venv/bin/subgoal train --algo rcvl --env FourRooms-15x15 --episodes 10000 --seed 0 \
+    --set protocol.update_process=true --out "$OUT"
 fi
 .venv/bin/subgoal plot "$OUT" --out "$OUT/learning-curves.png"
 .venv/bin/subgoal render "$OUT" --episodes 1

@@ -14,7 +14,8 @@ OUT=docs/results.md
   echo "runs shared the machine's two cores, so absolute times are upper bounds. Machines: the runs finished on"
   echo "2026-12-14 ran on an AMD EPYC (2 cores, 24 GiB, Python 3.11.7, torch 2.13.0+cpu); those of 2026-12-15"
   echo "(LRGP 2-D seeds 1-2, the main comparison's LRGP Empty trials, LRGP FourRooms seed 2, DDQN and DDQN+HER"
-  echo "Empty seeds 1-2, and \`rcvl-improved\`) on an Intel Xeon (2 cores, 24 GiB, same Python and torch);"
+  echo "Empty seeds 1-2, \`rcvl-improved\`, the update-process run and the \`rcrl\` study) on an Intel Xeon (2 cores,"
+  echo "24 GiB, same Python and torch);"
   echo "a test.json written since then names its machine. This machine: $($S report --machine)."
   echo
   for group in acceptance dev; do
@@ -33,6 +34,9 @@ OUT=docs/results.md
       echo "\`--set agent.subgoal_match=pose\`); RCVL with today's default (cell) is the main comparison's (below)."
       echo "\`lrgp-FourRooms-15x15\` is the original LRGP, 2-D (position) goals, LRGP's default; the main comparison"
       echo "runs its 3-D variant. Seed 0's wall-clock is from a day with four runs on the two cores."
+      echo "\`rcvl-FourRooms-15x15-s0-update-process\` is rcvl-improved's seed 0 (today's RCVL defaults) trained"
+      echo "again with \`--set protocol.update_process=true\` (the low level's gradient steps in a second process)"
+      echo "with both cores free on 2026-12-15: its metrics.csv equals that trial's row for row but for wall_seconds."
     fi
     echo
     $S report "$RUNS"/* | sed '1,2d'
@@ -51,7 +55,8 @@ OUT=docs/results.md
   echo "maths, equal to 1e-5: tests/test_networks.py). rcvl-FourRooms-15x15-s0 ran its first 19,100 episodes in"
   echo "the session before and resumed from that checkpoint (a resumed run equals an uninterrupted one: tested)."
   echo "\`rcvl-improved\` seeds 0-1 ran at nice 10 beside two to three other runs: their wall-clock is not a speed"
-  echo "figure; seeds 2-3 ran two on the two cores (1,131 and 1,163 s), as the main comparison's RCVL trials."
+  echo "figure; seeds 2-3 ran two on the two cores (1,131 and 1,163 s), as the main comparison's RCVL trials;"
+  echo "seed 4 (1,822 s) beside two RCRL trials and a run of the test suite."
   echo
   for study in results/runs/studies/*/; do
     [ -f "$study/study.yaml" ] || continue
