@@ -56,7 +56,9 @@ OUT=docs/results.md
   echo "the session before and resumed from that checkpoint (a resumed run equals an uninterrupted one: tested)."
   echo "\`rcvl-improved\` seeds 0-1 ran at nice 10 beside two to three other runs: their wall-clock is not a speed"
   echo "figure; seeds 2-3 ran two on the two cores (1,131 and 1,163 s), as the main comparison's RCVL trials;"
-  echo "seed 4 (1,822 s) beside two RCRL trials and a run of the test suite."
+  echo "seed 4 (1,822 s) beside two RCRL trials and a run of the test suite. The \`rcrl\` Empty seed-0 trials were"
+  echo "paused (SIGSTOP) for 18 minutes of their run while the update-process run had the cores: their wall-clock"
+  echo "includes those 1,097 s."
   echo
   for study in results/runs/studies/*/; do
     [ -f "$study/study.yaml" ] || continue

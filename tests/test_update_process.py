@@ -102,3 +102,14 @@ def test_update_process_needs_a_hierarchy(tmp_path, capsys):
     assert main([*args, "--set", "protocol.update_process=true"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "single learner" in err
+
+
+def test_a_failed_update_process_ends_the_command_with_one_line(tmp_path, capsys, monkeypatch):
+    def fail(self, n_steps=None):
+        raise UpdateProcessError("the update process stopped (exit code -9)")
+
+    monkeypatch.setattr("subgoal.learners.ddqn.GoalDDQN.update_async", fail)
+    args = ["train", "--algo", "rcvl", "--env", "FourRooms-5x5", "--episodes", "50", "--out", str(tmp_path / "r")]
+    assert main([*args, "--quiet", "--set", "protocol.update_process=true"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "update process stopped" in err and "resume" in err
