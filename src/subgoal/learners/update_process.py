@@ -101,7 +101,8 @@ def _serve(conn, q, q_target, pose_table, goal_table, cfg, threads: int) -> None
     """The child: answer the parent's requests until it says stop or goes away."""
     from subgoal.learners.ddqn import DDQNSteps
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it checkpoints, then stops us
+    # Ctrl-C is for the parent to handle; the child ends when the parent stops it or goes away
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     torch.set_num_threads(threads)
     steps = DDQNSteps(q, q_target, pose_table, goal_table, cfg)
     handlers = {
