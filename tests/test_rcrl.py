@@ -6,6 +6,7 @@ import pytest
 from test_hierarchy import OptimalLow
 
 from subgoal.algorithms.rcrl import RCRL, RCRLConfig
+from subgoal.experiments.paths import moved_by_hand
 from subgoal.worlds import World, resolve_layout
 
 
@@ -91,3 +92,16 @@ def test_rcrl_trains_and_tests_both_variants(tmp_path):
     for preset in ("default", "levelled"):
         run = train(tmp_path, preset, algo="rcrl", env="Empty-5x5", episodes=50, extra=["--preset", preset])
         assert (run / "test.json").is_file()
+
+
+def test_path_pictures_tell_moves_by_hand_from_steps():
+    """The scripted episode is moved by hand onto each proposal and back at each fold: the picture
+    draws those moves apart and counts only the steps the episode took."""
+    algo, world, _ = scripted(levelled=False)
+    start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
+    record = algo.run_episode(start, goal, 0.0, train=False, record_frames=True)
+    poses = [p for p, _ in record.frames]
+    moved = moved_by_hand(world, poses)
+    assert record.success and moved.sum() >= 2
+    assert len(poses) - 1 - moved.sum() == record.steps
+    assert not moved_by_hand(world, [start, world.next_pose[start, 2], world.next_pose[start, 2]]).any()
