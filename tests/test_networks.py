@@ -50,7 +50,7 @@ def test_numpy_critic_scores_equal_the_torch_critics_and_follow_updates():
     def torch_scores():
         with torch.no_grad():
             actions = sac.action_table[torch.from_numpy(sac.grid_ids(subgoals))]
-            return sac.critics(torch.cat([sac._sg(states, goals), actions], 1)).squeeze(2).numpy()
+            return sac.critics(torch.cat([sac.encoder.inputs(states, goals), actions], 1)).squeeze(2).numpy()
 
     for _ in range(2):  # before and after gradient steps: the numpy copy must follow the weights
         q1, q2 = torch_scores()

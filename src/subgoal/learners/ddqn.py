@@ -15,7 +15,7 @@ import torch
 from torch import nn
 
 from subgoal.errors import UpdateProcessError
-from subgoal.learners.networks import Encoder, EncodingName, index_tensor, mlp, numpy_forward, validate_learner
+from subgoal.learners.networks import Encoder, EncodingName, mlp, numpy_forward, validate_learner
 from subgoal.learners.replay import ReplayBuffer
 from subgoal.learners.update_process import UpdateProcess
 from subgoal.worlds.core import N_ACTIONS, World
@@ -77,25 +77,21 @@ class DDQNSteps:
 
     Args:
         q, q_target: The online and target networks.
-        pose_table, goal_table: Input features by pose and goal id (``Encoder``).
+        encoder: The input features by pose and goal id.
         cfg: Hyper-parameters (learning rate, weight decay, discount, tau).
     """
 
-    def __init__(self, q: nn.Module, q_target: nn.Module, pose_table, goal_table, cfg: DDQNConfig):
-        self.q, self.q_target, self.cfg = q, q_target, cfg
-        self.pose_table, self.goal_table = pose_table, goal_table
+    def __init__(self, q: nn.Module, q_target: nn.Module, encoder: Encoder, cfg: DDQNConfig):
+        self.q, self.q_target, self.encoder, self.cfg = q, q_target, encoder, cfg
         self.optimizer = torch.optim.AdamW(q.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
         self._online = list(q.parameters())
         self._target = list(q_target.parameters())
-
-    def inputs(self, poses, goals) -> torch.Tensor:
-        return torch.cat([self.pose_table[index_tensor(poses)], self.goal_table[index_tensor(goals)]], dim=1)
 
     @torch.no_grad()
     def td_target(self, batch: dict[str, np.ndarray]) -> torch.Tensor:
         """r + gamma * (1 - done) * Q_target(s', argmax_a Q_online(s', a)): Double DQN, the
         online net picks the next action and the target net scores it."""
-        x_next = self.inputs(batch["next_state"], batch["goal"])
+        x_next = self.encoder.inputs(batch["next_state"], batch["goal"])
         best = self.q(x_next).argmax(dim=1, keepdim=True)
         next_q = self.q_target(x_next).gather(1, best).squeeze(1)
         not_done = torch.from_numpy(~batch["done"]).float()
@@ -103,7 +99,7 @@ class DDQNSteps:
 
     def gradient_step(self, batch: dict[str, np.ndarray]):
         target = self.td_target(batch)
-        x = self.inputs(batch["state"], batch["goal"])
+        x = self.encoder.inputs(batch["state"], batch["goal"])
         action = torch.from_numpy(batch["action"].astype(np.int64))
         q = self.q(x).gather(1, action.unsqueeze(1)).squeeze(1)
         loss = nn.functional.mse_loss(q, target)
@@ -150,7 +146,7 @@ class GoalDDQN:
         self.q_target = mlp(n_in, tuple(cfg.hidden), N_ACTIONS)
         self.q_target.load_state_dict(self.q.state_dict())
         self.q_target.requires_grad_(False)
-        self.steps = DDQNSteps(self.q, self.q_target, self.encoder.pose_table, self.encoder.goal_table, cfg)
+        self.steps = DDQNSteps(self.q, self.q_target, self.encoder, cfg)
         self._runner: DDQNSteps | UpdateProcess = self.steps
         self.buffer = ReplayBuffer(cfg.buffer_size, TRANSITION_FIELDS)
         self.version = 0  # bumped by every update; greedy caches key on it
@@ -161,18 +157,15 @@ class GoalDDQN:
         self.gradient_steps = 0
 
     # --- acting -------------------------------------------------------------------
-    def _inputs(self, poses, goals) -> torch.Tensor:
-        return self.steps.inputs(poses, goals)
-
     @torch.no_grad()
     def q_values(self, poses, goals) -> np.ndarray:
         """(n, 3) Q values of pose/goal id pairs, one batched forward."""
-        return self.q(self._inputs(poses, goals)).numpy()
+        return self.q(self.encoder.inputs(poses, goals)).numpy()
 
     @torch.no_grad()
     def greedy(self, poses, goals) -> np.ndarray:
         """Greedy actions for a batch of (pose, goal) ids; ties go to the lowest action."""
-        return self.q(self._inputs(poses, goals)).argmax(dim=1).numpy()
+        return self.q(self.encoder.inputs(poses, goals)).argmax(dim=1).numpy()
 
     @torch.no_grad()
     def greedy_table(self, goal: int) -> list[int]:

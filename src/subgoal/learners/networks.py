@@ -118,14 +118,17 @@ class Encoder:
         self.goal_dim = self.goal_table.shape[1]
 
     def states(self, ids) -> torch.Tensor:
-        return self.pose_table[index_tensor(ids)]
+        return self.pose_table[_index(ids)]
 
     def goals(self, ids) -> torch.Tensor:
-        return self.goal_table[index_tensor(ids)]
+        return self.goal_table[_index(ids)]
+
+    def inputs(self, states, goals) -> torch.Tensor:
+        """A network's input: the features of each state beside those of its goal."""
+        return torch.cat([self.states(states), self.goals(goals)], dim=1)
 
 
-def index_tensor(ids) -> torch.Tensor:
-    """Ids as an int64 tensor for indexing a feature table."""
+def _index(ids) -> torch.Tensor:
     if isinstance(ids, torch.Tensor):
         return ids
     return torch.from_numpy(np.ascontiguousarray(ids, dtype=np.int64))

@@ -147,9 +147,6 @@ class GoalSAC:
         self.gradient_steps = 0
 
     # --- acting -----------------------------------------------------------------------
-    def _sg(self, states, goals) -> torch.Tensor:
-        return torch.cat([self.encoder.states(states), self.encoder.goals(goals)], dim=1)
-
     def grid_ids(self, goals) -> np.ndarray:
         """Subgoal (goal) ids -> grid action ids."""
         coords = self.world.goal_xy(np.asarray(goals, dtype=np.int64))
@@ -163,7 +160,7 @@ class GoalSAC:
         (integer offsets per coordinate) perturbs it first, as LRGP's re-proposal
         after a refused subgoal.
         """
-        a, _ = self.actor(self._sg([state], [goal]), deterministic=deterministic)
+        a, _ = self.actor(self.encoder.inputs([state], [goal]), deterministic=deterministic)
         coords = np.floor(((a[0] + 1) / 2 * self.box).numpy())
         if noise is not None:
             coords = coords + noise
@@ -199,7 +196,7 @@ class GoalSAC:
 
     @torch.no_grad()
     def state_value(self, states, goals) -> np.ndarray:
-        return self.v(self._sg(states, goals)).squeeze(1).numpy()
+        return self.v(self.encoder.inputs(states, goals)).squeeze(1).numpy()
 
     # --- learning ----------------------------------------------------------------------
     def store(self, state, action, reward, next_state, goal, done) -> None:
@@ -217,7 +214,7 @@ class GoalSAC:
 
     def _gradient_step(self, batch: dict[str, np.ndarray], update_policy: bool = True) -> torch.Tensor:
         cfg = self.cfg
-        sg = self._sg(batch["state"], batch["goal"])
+        sg = self.encoder.inputs(batch["state"], batch["goal"])
         action = self.action_table[torch.from_numpy(batch["action"].astype(np.int64))]
         reward = torch.from_numpy(batch["reward"])
         not_done = torch.from_numpy(~batch["done"]).float()
@@ -225,7 +222,7 @@ class GoalSAC:
             q_target = reward
             if not_done.any():  # Monte-Carlo tuples are all terminal: their target is the return
                 q_target = reward + cfg.gamma * not_done * self.v_target(
-                    self._sg(batch["next_state"], batch["goal"])
+                    self.encoder.inputs(batch["next_state"], batch["goal"])
                 ).squeeze(1)
         sa = torch.cat([sg, action], 1)
         q = self.critics(sa).squeeze(2)  # (2, batch): both critics regress the same target

@@ -14,6 +14,7 @@ or without the child (tests/test_update_process.py compares every weight).
 from __future__ import annotations
 
 import contextlib
+import copy
 import signal
 from collections.abc import Callable
 from typing import TYPE_CHECKING
@@ -39,14 +40,13 @@ class UpdateProcess:
     def __init__(self, steps: DDQNSteps, threads: int):
         steps.q.share_memory()  # the parent acts with what the child writes: no copies either way
         steps.q_target.share_memory()
-        tables = steps.pose_table.clone(), steps.goal_table.clone()
         context = mp.get_context("spawn")  # a clean interpreter: no forked torch or OpenMP state
         self._conn, child_end = context.Pipe()
         self._process = context.Process(
             target=_serve,
-            # The feature tables go as copies: sharing moves a tensor's storage, and numpy views of
-            # the old storage (the learners' acting tables) would be left pointing at freed memory.
-            args=(child_end, steps.q, steps.q_target, tables[0], tables[1], steps.cfg, threads),
+            # The encoder goes as a copy: sharing moves a tensor's storage, and numpy views of the
+            # old storage (the learners' acting tables) would be left pointing at freed memory.
+            args=(child_end, steps.q, steps.q_target, copy.deepcopy(steps.encoder), steps.cfg, threads),
             daemon=True,  # never outlives the run
             name="subgoal-update-process",
         )
@@ -97,14 +97,14 @@ class UpdateProcess:
         self._conn.close()
 
 
-def _serve(conn, q, q_target, pose_table, goal_table, cfg, threads: int) -> None:
+def _serve(conn, q, q_target, encoder, cfg, threads: int) -> None:
     """The child: answer the parent's requests until it says stop or goes away."""
     from subgoal.learners.ddqn import DDQNSteps
 
     # Ctrl-C is for the parent to handle; the child ends when the parent stops it or goes away
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     torch.set_num_threads(threads)
-    steps = DDQNSteps(q, q_target, pose_table, goal_table, cfg)
+    steps = DDQNSteps(q, q_target, encoder, cfg)
     handlers = {
         "run": steps.run,
         "get_optimizer": steps.optimizer_state,
