@@ -68,9 +68,10 @@ OUT=docs/results.md
   echo "## The decision options at test time, on trained checkpoints"
   echo
   echo "The same trained agents tested again on the same 1000 draws with other decision options"
-  echo "(\`subgoal eval RUN --set agent.KEY=VALUE --out RUN/FILE\`; docs/fidelity.md rows 35-37)."
+  echo "(\`subgoal eval RUN --set agent.KEY=VALUE --out RUN/FILE\`; docs/fidelity.md rows 35-38)."
   for spec in "main-comparison/trials/lrgp-*:test-shortcut-retry.json:LRGP (3-D goals, trained as the thesis), tested with \`agent.shortcut=test\` and \`agent.retry_stuck=true\`" \
-              "rcvl-improved/trials/rcvl-*:test-thesis-decisions.json:RCVL trained with today's defaults, tested with the thesis's decisions (\`agent.shortcut=never\`, \`agent.exclude_stack=false\`, \`agent.retry_stuck=false\`)"; do
+              "rcvl-improved/trials/rcvl-*:test-thesis-decisions.json:RCVL trained with today's defaults, tested with the thesis's decisions (\`agent.shortcut=never\`, \`agent.exclude_stack=false\`, \`agent.retry_stuck=false\`)" \
+              "rcvl-improved/trials/rcvl-*:test-step-tiebreak.json:RCVL trained with today's defaults, tested with today's decisions, \`agent.step_tiebreak=test\` (margin 1.0, chosen on held-out draws) included: the trials ran before the option existed and their test.json is without it"; do
     pattern=${spec%%:*}; rest=${spec#*:}; file=${rest%%:*}; text=${rest#*:}
     if ls results/runs/studies/$pattern/$file >/dev/null 2>&1; then
       echo

@@ -203,13 +203,20 @@ def test_eval_with_test_time_options_leaves_the_run_alone(tmp_path, capsys):
     run = train(tmp_path, "rcvl", algo="rcvl", episodes=25)
     before = {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()}
     out = tmp_path / "thesis-test.json"
-    argv = ["eval", str(run), "--episodes", "20", "--set", "agent.shortcut=never", "--set", "agent.retry_stuck=false"]
+    options = ["agent.shortcut=never", "agent.retry_stuck=false", "agent.step_tiebreak_margin=0.5"]
+    argv = ["eval", str(run), "--episodes", "20", *(x for o in options for x in ("--set", o))]
     assert main([*argv, "--out", str(out)]) == 0
     result = json.loads(out.read_text())
-    assert result["test_options"] == {"shortcut": "never", "retry_stuck": False} and result["test_episodes"] == 20
+    assert result["test_options"] == {"shortcut": "never", "retry_stuck": False, "step_tiebreak_margin": 0.5}
+    assert result["test_episodes"] == 20
     assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == before
     capsys.readouterr()
-    for bad in ("protocol.test_episodes=5", "agent.radius=2", "agent.shortcut=sometimes"):
+    for bad in (
+        "protocol.test_episodes=5",
+        "agent.radius=2",
+        "agent.shortcut=sometimes",
+        "agent.step_tiebreak_margin=-1",
+    ):
         assert main(["eval", str(run), "--set", bad]) == 2
         err = capsys.readouterr().err.strip()
         assert err.startswith("subgoal") and "\n" not in err
@@ -259,12 +266,13 @@ def test_a_run_saved_before_an_option_existed_loads_as_it_ran(tmp_path):
     from subgoal.experiments.setup import load_run_config, resolve_config
 
     cfg = resolve_config("rcvl", env="Empty-5x5")
-    assert (cfg.agent.shortcut, cfg.agent.exclude_stack, cfg.agent.retry_stuck) == ("test", True, True)
+    keys = ("shortcut", "exclude_stack", "retry_stuck", "step_tiebreak")
+    assert tuple(getattr(cfg.agent, k) for k in keys) == ("test", True, True, "test")
     save_yaml(cfg, tmp_path / "config.yaml")
     assert load_run_config(tmp_path).agent.shortcut == "test"  # saved with the key: as saved
     data = yaml.safe_load((tmp_path / "config.yaml").read_text())
-    for key in ("shortcut", "exclude_stack", "retry_stuck"):
+    for key in keys:
         del data["agent"][key]
     (tmp_path / "config.yaml").write_text(yaml.safe_dump(data))
     old = load_run_config(tmp_path).agent  # saved before the keys: the behaviour it trained with
-    assert (old.shortcut, old.exclude_stack, old.retry_stuck) == ("never", False, False)
+    assert tuple(getattr(old, k) for k in keys) == ("never", False, False, "never")

@@ -174,6 +174,38 @@ def test_subgoal_choice_takes_the_best_candidate_and_falls_back():
     assert algo.propose(state, target, train=True, memo=algo.episode_memo([target, cands[1]]))[0] == cands[1]
 
 
+@pytest.mark.parametrize(
+    "mode, margin, picks",
+    [("never", 1.0, (1, 1)), ("test", 1.0, (1, 2)), ("always", 1.0, (2, 2)), ("test", 0.25, (1, 1))],
+    ids=["never", "test", "always", "narrow-margin"],
+)
+def test_step_tiebreak_prefers_the_shorter_walk_among_near_best_candidates(mode, margin, picks):
+    algo, world = make_rcvl(step_tiebreak=mode, step_tiebreak_margin=margin)
+    target = world.pose_id(10, 10, 0)
+    cands = [world.pose_id(9, 10, 0), world.pose_id(10, 9, 1), world.pose_id(8, 8, 2)]
+    for c in cands:
+        algo.vicinity.members[world.cell_index(10, 10), c] = True
+    scores = {cands[0]: -3.0, cands[1]: -1.5, cands[2]: -2.0}  # cands[2] is half a run behind the best
+    algo.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
+    legs = {cands[0]: 1.0, cands[1]: 9.0, cands[2]: 4.0}  # but the shortest walk by the low level's values
+    algo.low.expected_steps = lambda poses, goals: np.array(
+        [legs[int(p)] if int(g) == target else legs[int(g)] for p, g in zip(poses, goals)]
+    )
+    state = world.pose_id(0, 0, 0)
+    for train, pick in zip((True, False), picks):
+        memo = algo.episode_memo([target], None if train else np.random.default_rng(0))
+        assert algo.propose(state, target, train=train, memo=memo)[0] == cands[pick]
+
+
+def test_expected_steps_reads_the_low_value_as_steps():
+    algo, world = make_rcvl()
+    for gamma, d in ((1.0, np.array([1.0, 2.0, 7.0])), (0.9, np.array([1.0, 3.0, 12.0]))):
+        algo.low.cfg.gamma = gamma
+        value = -(1 - gamma ** (d - 1)) / (1 - gamma) if gamma < 1 else -(d - 1)  # -1 a step, 0 arriving
+        algo.low._numpy_q = lambda poses, goals, v=value: np.stack([v - 1, v, v - 2], axis=1)
+        np.testing.assert_allclose(algo.low.expected_steps([0, 1, 2], [3, 4, 5]), d, rtol=1e-6)
+
+
 def test_shortcut_drops_the_subgoals_above_the_deepest_entry_reachable_now():
     algo, world = make_rcvl()
     s, g, a, b, c = (world.pose_id(x, 0, 0) for x in (0, 12, 9, 6, 3))

@@ -88,12 +88,13 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
         RCVLConfig,
         {
             "default": {},
-            "thesis": {**_HIER_THESIS, "agent.exclude_stack": False},
+            "thesis": {**_HIER_THESIS, "agent.exclude_stack": False, "agent.step_tiebreak": "never"},
             "original": {
                 **_HIER_ORIGINAL,
                 "agent.candidate_q": "q1",
                 "agent.exclude_current_cell": False,
                 "agent.exclude_stack": False,
+                "agent.step_tiebreak": "never",
             },
         },
         "RCVL: subgoals chosen by value from a learned vicinity memory",

@@ -19,7 +19,7 @@ from typing import Literal
 
 import numpy as np
 
-from subgoal.algorithms.goal_stack import EpisodeRecord, GoalStackHierarchy, HierarchyConfig
+from subgoal.algorithms.goal_stack import SHORTCUTS, EpisodeRecord, GoalStackHierarchy, HierarchyConfig
 from subgoal.hierarchy.low_run import LowLog, run_low
 from subgoal.hierarchy.vicinity import VicinityMemory
 from subgoal.learners.sac import SACConfig
@@ -69,6 +69,16 @@ class RCVLConfig(HierarchyConfig):
             proposals are spent (the thesis and the original allow it).
         shortcut, retry_stuck: See ``HierarchyConfig``; on for RCVL by default (test time only),
             off in ``--preset thesis`` and ``--preset original``.
+        step_tiebreak: Ours, not in the thesis: among the candidates whose Q lies within
+            ``step_tiebreak_margin`` of the best, take the one through which the low level expects
+            the fewest steps, from the state to the candidate and on to the target (its own greedy
+            values, read as steps). With the thesis's cost in runs, candidates an equal number of
+            runs away tie however long their walks, and the argmax took any of them: the excess
+            path of RCVL was all in this choice, its low runs walk their legs within 0.01 steps
+            of the optimum (docs/fidelity.md). ``"never"`` (Algorithm 6), ``"test"`` (greedy
+            episodes only) or ``"always"``.
+        step_tiebreak_margin: How far below the best Q a candidate may be and still compete on
+            steps, in the critic's units (runs by default).
         value_estimation: §4.5.4's variant: a tuple's target is Q(s, a, g) where the critic
             rates the detour above V(s, g), else the Monte-Carlo return.
         preliminary: Algorithm 7.
@@ -91,6 +101,8 @@ class RCVLConfig(HierarchyConfig):
     candidate_q: CandidateQ = "min"
     exclude_current_cell: bool = True
     exclude_stack: bool = True
+    step_tiebreak: str = "test"
+    step_tiebreak_margin: float = 1.0
     value_estimation: bool = False
     preliminary: PreliminaryConfig = field(default_factory=PreliminaryConfig)
 
@@ -99,6 +111,12 @@ class RCVLConfig(HierarchyConfig):
         self.preliminary.validate()
         if self.radius <= 0:
             raise ValueError(f"radius must be positive, got {self.radius}")
+        if self.step_tiebreak not in SHORTCUTS:
+            raise ValueError(f"step_tiebreak must be one of {', '.join(SHORTCUTS)}, got {self.step_tiebreak!r}")
+        if self.step_tiebreak_margin < 0:
+            raise ValueError(f"step_tiebreak_margin must be >= 0, got {self.step_tiebreak_margin}")
+        if self.step_tiebreak != "never" and self.low.gamma == 0:
+            raise ValueError("step_tiebreak reads the low level's values as steps: it needs low.gamma > 0")
         if self.goal_mode != "pose":
             raise ValueError("RCVL proposes 3-D states: goal_mode must be 'pose'")
 
@@ -124,7 +142,14 @@ class RCVL(GoalStackHierarchy):
             return self.actor_proposal(state, target, train, memo, lambda sg: sg < 0)
         n = len(candidates)
         q = self.high.q_values(np.full(n, state), candidates, np.full(n, target), self.cfg.candidate_q)
-        best = int(candidates[int(np.argmax(q))])  # ties: the lowest pose id
+        tiebreak = self.cfg.step_tiebreak
+        if tiebreak == "always" or (tiebreak == "test" and not train):
+            near = candidates[q >= q.max() - self.cfg.step_tiebreak_margin]
+            m = len(near)
+            steps = self.low.expected_steps(np.full(m, state), near) + self.low.expected_steps(near, np.full(m, target))
+            best = int(near[int(np.argmin(steps))])
+        else:
+            best = int(candidates[int(np.argmax(q))])  # ties: the lowest pose id
         return best, int(self.high.grid_ids([best])[0])
 
     # Algorithm 4 l. 36 and §4.5.4 -------------------------------------------------------

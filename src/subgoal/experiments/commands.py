@@ -66,7 +66,7 @@ def print_result(result: dict) -> None:
 
 
 # Agent options that change only how a trained agent decides, so a checkpoint can be tested with them.
-TEST_TIME_OPTIONS = ("shortcut", "retry_stuck", "exclude_stack")
+TEST_TIME_OPTIONS = ("shortcut", "retry_stuck", "exclude_stack", "step_tiebreak", "step_tiebreak_margin")
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:

@@ -53,7 +53,12 @@ def resolve_config(
 
 # Agent keys added after runs had been saved without them, with the value that reproduces those runs: a saved
 # config that lacks one ran before it existed, so it gets this value, not today's default.
-LEGACY_AGENT_VALUES: dict[str, Any] = {"shortcut": "never", "retry_stuck": False, "exclude_stack": False}
+LEGACY_AGENT_VALUES: dict[str, Any] = {
+    "shortcut": "never",
+    "retry_stuck": False,
+    "exclude_stack": False,
+    "step_tiebreak": "never",
+}
 
 
 def load_run_config(run_dir: Path) -> TrainConfig:

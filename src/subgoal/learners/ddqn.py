@@ -177,12 +177,9 @@ class GoalDDQN:
         poses = np.arange(self.world.n_poses)
         return self.greedy(poses, np.full(self.world.n_poses, goal)).tolist()
 
-    def act(self, pose: int, goal: int) -> int:
-        """Greedy action for one (pose, goal), without torch overhead.
-
-        A numpy copy of the weights, refreshed whenever they changed, evaluates
-        one sample in a few microseconds; the hierarchies call this every step.
-        """
+    def _numpy_q(self, poses, goals) -> np.ndarray:
+        """Q values on a numpy copy of the weights, refreshed whenever they changed: a few
+        samples cost microseconds, where a torch call costs its fixed overhead."""
         if self._numpy_version != self.version:
             self._numpy_layers = [
                 (m.weight.detach().numpy().T.copy(), m.bias.detach().numpy().copy())
@@ -190,8 +187,25 @@ class GoalDDQN:
                 if isinstance(m, nn.Linear)
             ]
             self._numpy_version = self.version
-        h = np.concatenate([self._pose_np[pose], self._goal_np[goal]])
-        return int(np.argmax(numpy_forward(self._numpy_layers, h)))
+        h = np.concatenate([self._pose_np[poses], self._goal_np[goals]], axis=-1)
+        return numpy_forward(self._numpy_layers, h)
+
+    def act(self, pose: int, goal: int) -> int:
+        """Greedy action for one (pose, goal), without torch overhead; the hierarchies call this every step."""
+        return int(np.argmax(self._numpy_q(pose, goal)))
+
+    def expected_steps(self, poses, goals) -> np.ndarray:
+        """The greedy value read as the steps to reach each goal id from each pose.
+
+        A step costs -1 and the arriving step 0 (``done - 1``), so with discount g the value of
+        a goal d steps away is -(1 - g**(d-1)) / (1 - g): for g = 1 (Table A.3) d = 1 - max Q.
+        """
+        poses, goals = np.asarray(poses, dtype=np.int64), np.asarray(goals, dtype=np.int64)
+        v = self._numpy_q(poses, goals).max(axis=-1)
+        g = self.cfg.gamma
+        if g == 1.0:
+            return 1.0 - v
+        return 1.0 + np.log(np.clip(1.0 + (1.0 - g) * v, 1e-12, None)) / np.log(g)
 
     # --- learning -------------------------------------------------------------------
     def store(self, state, action, reward, next_state, goal, done) -> None:

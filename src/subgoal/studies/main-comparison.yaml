@@ -6,12 +6,13 @@ description: >-
   Every algorithm gets the same task, 3-D (pose) goals: LRGP runs its 3-D variant here (its
   original 2-D goals are an easier task). RCRL's own study is rcrl.yaml: its successes use
   manual positioning and are not comparable. RCVL decides as the thesis does (no shortcuts
-  through the goal stack, stack cells allowed, a stuck greedy run fails): the archived trials
-  ran before those options existed; RCVL with them is the study rcvl-improved.
+  through the goal stack, stack cells allowed, a stuck greedy run fails, the best candidate by
+  Q): the archived trials ran before those options existed; RCVL with them is the study
+  rcvl-improved.
 algos: [ddqn, ddqn-her, lrgp, rcvl]
 algo_set:
   lrgp: {agent.goal_mode: pose}
-  rcvl: {agent.shortcut: never, agent.exclude_stack: false, agent.retry_stuck: false}
+  rcvl: {agent.shortcut: never, agent.exclude_stack: false, agent.retry_stuck: false, agent.step_tiebreak: never}
 envs: [Empty-15x15, FourRooms-15x15]
 seeds: 3
 seeds_per_algo: {rcvl: 5}

@@ -6,8 +6,9 @@ description: "The thesis's comparison (\xA75.4, Tables 5.4 and 5.5): DDQN, DDQN+
   \ (pose) goals: LRGP runs its 3-D variant here (its original 2-D goals are an easier\
   \ task). RCRL's own study is rcrl.yaml: its successes use manual positioning and\
   \ are not comparable. RCVL decides as the thesis does (no shortcuts through the\
-  \ goal stack, stack cells allowed, a stuck greedy run fails): the archived trials\
-  \ ran before those options existed; RCVL with them is the study rcvl-improved."
+  \ goal stack, stack cells allowed, a stuck greedy run fails, the best candidate\
+  \ by Q): the archived trials ran before those options existed; RCVL with them is\
+  \ the study rcvl-improved."
 algos:
 - ddqn
 - ddqn-her
@@ -20,6 +21,7 @@ algo_set:
     agent.shortcut: never
     agent.exclude_stack: false
     agent.retry_stuck: false
+    agent.step_tiebreak: never
 envs:
 - Empty-15x15
 - FourRooms-15x15
