@@ -58,7 +58,9 @@ OUT=docs/results.md
   echo "figure; seeds 2-3 ran two on the two cores (1,131 and 1,163 s), as the main comparison's RCVL trials;"
   echo "seed 4 (1,822 s) beside two RCRL trials and a run of the test suite. The \`rcrl\` Empty seed-0 trials were"
   echo "paused (SIGSTOP) for 18 minutes of their run while the update-process run had the cores: their wall-clock"
-  echo "includes those 1,097 s."
+  echo "includes those 1,097 s. The \`rcrl\` FourRooms Algorithm-3 seeds 1-2 spent their first ~2,100 episodes"
+  echo "(1,234 s) beside the test suite and other runs at the end of one session and resumed from their"
+  echo "checkpoints in the next: their 3,049 and 3,072 s are not a speed figure (seed 0: 1,824 s)."
   echo
   for study in results/runs/studies/*/; do
     [ -f "$study/study.yaml" ] || continue
