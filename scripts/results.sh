@@ -37,6 +37,8 @@ OUT=docs/results.md
       echo "\`rcvl-FourRooms-15x15-s0-update-process\` is rcvl-improved's seed 0 (today's RCVL defaults) trained"
       echo "again with \`--set protocol.update_process=true\` (the low level's gradient steps in a second process)"
       echo "with both cores free on 2026-12-15: its metrics.csv equals that trial's row for row but for wall_seconds."
+      echo "\`rcvl-FourRooms-15x15-s5\` is a fresh seed with today's defaults (\`agent.step_tiebreak\` included: its"
+      echo "evaluations and test use it), trained on one core beside an Empty trial, the test suite and a benchmark."
     fi
     echo
     $S report "$RUNS"/* | sed '1,2d'
