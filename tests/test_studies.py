@@ -53,19 +53,13 @@ def test_expansion_names_every_trial():
 
 
 def test_every_bundled_study_parses():
-    for name in (
-        "main-comparison",
-        "main-comparison-quick",
-        "symmetry",
-        "low-learning-phase",
-        "flat-vs-round",
-        "radius",
-        "preliminary-samples",
-        "repetitions",
-        "low-horizon",
-        "high-horizon",
-    ):
-        assert load_study(name).trials
+    from importlib.resources import files
+
+    names = sorted(p.name.removesuffix(".yaml") for p in files("subgoal.studies").iterdir() if p.name.endswith(".yaml"))
+    assert "main-comparison" in names and "preliminary-5k" in names
+    for name in names:
+        study = load_study(name)
+        assert study.trials and study.name == name
 
 
 @pytest.mark.parametrize(
