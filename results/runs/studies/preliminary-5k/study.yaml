@@ -1,0 +1,21 @@
+name: preliminary-5k
+description: Does preliminary acquisition with 5,000 samples lift RCVL's success at
+  5k episodes (thesis Fig. 5.8c)? FourRooms 15x15, 0 vs 5,000 samples, today's defaults,
+  5 seeds, 5,000 training episodes and a 1000-episode test. preliminary-quick asked
+  the same with 2 seeds and the defaults of its day (exact-pose subgoals, no stack-cell
+  exclusion).
+algos:
+- rcvl
+envs:
+- FourRooms-15x15
+seeds: 5
+episodes: 5000
+grid:
+  agent.preliminary.samples:
+  - 0
+  - 5000
+thesis:
+  rcvl-FourRooms-15x15-preliminary.samples=0: 'Fig. 5.8c: below the runs with acquisition
+    at 5k episodes'
+  rcvl-FourRooms-15x15-preliminary.samples=5000: 'Fig. 5.8c: above the run without
+    acquisition at 5k episodes'
