@@ -41,7 +41,12 @@ from subgoal.learners.sac import GoalSAC, SACConfig
 from subgoal.learners.schedules import EpsilonConfig
 from subgoal.worlds.core import N_DIRS, World
 
-SHORTCUTS = ("never", "test", "always")
+SHORTCUTS = ("never", "test", "always")  # when a decision option acts: never, in greedy episodes, always
+
+
+def acts_now(mode: str, train: bool) -> bool:
+    """Whether an option set to one of ``SHORTCUTS`` acts in a training (or else greedy) episode."""
+    return mode == "always" or (mode == "test" and not train)
 
 
 @dataclass
@@ -272,7 +277,7 @@ class GoalStackHierarchy(Algorithm):
         log, penalties = LowLog(), []
         frames = [(s, [])] if record_frames else None
         memo = self.episode_memo(stack, test_rng)
-        shortcut = cfg.shortcut == "always" or (cfg.shortcut == "test" and not train)
+        shortcut = acts_now(cfg.shortcut, train)
         failure = SUCCESS
         while True:
             if shortcut:

@@ -19,7 +19,7 @@ from typing import Literal
 
 import numpy as np
 
-from subgoal.algorithms.goal_stack import SHORTCUTS, EpisodeRecord, GoalStackHierarchy, HierarchyConfig
+from subgoal.algorithms.goal_stack import SHORTCUTS, EpisodeRecord, GoalStackHierarchy, HierarchyConfig, acts_now
 from subgoal.hierarchy.low_run import LowLog, run_low
 from subgoal.hierarchy.vicinity import VicinityMemory
 from subgoal.learners.sac import SACConfig
@@ -142,8 +142,7 @@ class RCVL(GoalStackHierarchy):
             return self.actor_proposal(state, target, train, memo, lambda sg: sg < 0)
         n = len(candidates)
         q = self.high.q_values(np.full(n, state), candidates, np.full(n, target), self.cfg.candidate_q)
-        tiebreak = self.cfg.step_tiebreak
-        if tiebreak == "always" or (tiebreak == "test" and not train):
+        if acts_now(self.cfg.step_tiebreak, train):
             near = candidates[q >= q.max() - self.cfg.step_tiebreak_margin]
             m = len(near)
             steps = self.low.expected_steps(np.full(m, state), near) + self.low.expected_steps(near, np.full(m, target))
