@@ -45,6 +45,7 @@ _FLAT_ORIGINAL = {
 # Hierarchies: the thesis protocol (Tables A.1-A.4 as written, 50k episodes), and the
 # original code's choices where they differ (original-code.md §2.0-2.3).
 _HIER_THESIS = {
+    "agent.high.policy_every": 1,
     "agent.shortcut": "never",
     "agent.retry_stuck": False,
     "agent.low.hidden": [128, 128, 128, 128],
@@ -54,6 +55,7 @@ _HIER_THESIS = {
     "protocol.episodes": 50_000,
 }
 _HIER_ORIGINAL = {
+    "agent.high.policy_every": 1,
     "agent.shortcut": "never",
     "agent.retry_stuck": False,
     "agent.low.hidden": [256, 256],
@@ -88,7 +90,13 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
         RCVLConfig,
         {
             "default": {},
-            "thesis": {**_HIER_THESIS, "agent.exclude_stack": False, "agent.step_tiebreak": "never"},
+            "thesis": {
+                **_HIER_THESIS,
+                "agent.candidate_q": "q1",
+                "agent.exclude_current_cell": False,
+                "agent.exclude_stack": False,
+                "agent.step_tiebreak": "never",
+            },
             "original": {
                 **_HIER_ORIGINAL,
                 "agent.candidate_q": "q1",
