@@ -21,7 +21,11 @@ def test_lrgp_learns_empty_5x5(tmp_path):
 
 
 def test_rcvl_learns_four_rooms_9x9(tmp_path):
-    """A real learning run: FourRooms 9x9 ("10x10"), 700 episodes, greedy test success >= 0.4."""
+    """A real learning run: FourRooms 9x9 ("10x10"), 700 episodes, seed 0, a 200-episode test.
+
+    Measured with today's defaults (2026-12-16, session 7): success 0.93, steps / optimal 1.241.
+    The bars leave a margin for floating-point differences between machines, not for a worse agent:
+    success >= 0.85 (0.08 below), steps / optimal <= 1.35 (0.11 above)."""
     run = train(
         tmp_path,
         "rcvl",
@@ -31,8 +35,8 @@ def test_rcvl_learns_four_rooms_9x9(tmp_path):
         extra=["--set", "protocol.test_episodes=200"],
     )
     result = json.loads((run / "test.json").read_text())
-    assert result["success_rate"] >= 0.4
-    assert result["steps_over_optimal"] < 1.6
+    assert result["success_rate"] >= 0.85
+    assert result["steps_over_optimal"] <= 1.35
 
 
 @pytest.mark.parametrize("algo", ["rcvl", "lrgp"])

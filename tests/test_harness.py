@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 from helpers import FAST, metrics_without_wall, train
 
@@ -182,21 +183,40 @@ def test_existing_run_is_protected(tmp_path, capsys):
 
 
 def test_cli_eval_plot_render_and_envs(tmp_path, capsys):
+    """What each command prints or draws is what the library computes for the same run and seed."""
+    from PIL import Image
+
     run_a = train(tmp_path, "a", episodes=50)
     run_b = train(tmp_path, "b", episodes=50, seed=1)
     capsys.readouterr()
     assert main(["eval", str(run_a), "--episodes", "30", "--json"]) == 0
-    result = json.loads(capsys.readouterr().out)
-    assert result["test_episodes"] == 30 and 0.0 <= result["success_rate"] <= 1.0
+    printed = json.loads(capsys.readouterr().out)
+    direct = Trainer.load(run_a).final_test(episodes=30, write=False)
+    for key in ("test_episodes", "success_rate", "mean_steps", "steps_over_optimal", "optimal_mean_steps"):
+        assert json.dumps(printed[key]) == json.dumps(direct[key]), key  # NaN where nothing succeeded
+    assert printed["episodes_trained"] == 50 and printed["test_episodes"] == 30
+
     png = tmp_path / "curves.png"
     assert main(["plot", str(run_a), str(run_b), "--out", str(png)]) == 0
-    assert png.stat().st_size > 10_000
+    with Image.open(png) as image:
+        assert image.format == "PNG" and image.width > 400 and image.height > 200
+
     assert main(["render", str(run_a), "--episodes", "2"]) == 0
-    assert len(list((run_a / "pictures").glob("episode-*.gif"))) == 2
+    trainer = Trainer.load(run_a)
+    rng = np.random.default_rng(0)  # render's default --seed
+    for k in range(2):
+        trace = trainer.algo.trace(*trainer.world.sample_start_goal(rng), rng)
+        with Image.open(run_a / "pictures" / f"episode-{k}.gif") as gif:
+            assert gif.n_frames == len(trace.poses)  # one frame per pose of the greedy episode
+
     assert main(["render", "FourRooms-15x15", "--out", str(tmp_path / "world.png")]) == 0
-    assert (tmp_path / "world.png").is_file() and (tmp_path / "world.gif").is_file()
+    with Image.open(tmp_path / "world.png") as picture:
+        assert picture.size == (17 * 32, 17 * 32)  # 15x15 cells and the outer wall, 32 pixels a cell
+    capsys.readouterr()
     assert main(["envs"]) == 0
-    assert "Simple-MiniGrid-FourRooms-15x15-v0" in capsys.readouterr().out
+    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()[1:] if line.strip()}
+    assert rows["FourRooms-15x15"][2] == "Simple-MiniGrid-FourRooms-15x15-v0" and rows["FourRooms-15x15"][3] == "200"
+    assert rows["Empty-15x15"][3] == "225"
 
 
 def test_eval_with_test_time_options_leaves_the_run_alone(tmp_path, capsys):

@@ -7,6 +7,7 @@ from test_hierarchy import OptimalLow
 
 from subgoal.algorithms.rcrl import RCRL, RCRLConfig
 from subgoal.experiments.paths import moved_by_hand
+from subgoal.experiments.trainer import Trainer
 from subgoal.worlds import World, resolve_layout
 
 
@@ -86,12 +87,33 @@ def test_rcrl_config_validation():
         RCRLConfig(goal_mode="position").validate()
 
 
-def test_rcrl_trains_and_tests_both_variants(tmp_path):
-    from helpers import train
+def test_real_runs_keep_continuous_chains_only_when_levelled(tmp_path):
+    """The thesis's diagnosis (§6.1.1) on real training: Algorithm 3's one accumulation spans the
+    repositionings, so its high-level chains hold runs that do not start where the one before ended;
+    one chain per recursion depth (§6.1.2) keeps every chain continuous. 100 episodes each, seed 0."""
+    from helpers import FAST
 
+    from subgoal.experiments.config import parse_set
+    from subgoal.experiments.setup import resolve_config
+
+    broken = {}
     for preset in ("default", "levelled"):
-        run = train(tmp_path, preset, algo="rcrl", env="Empty-5x5", episodes=50, extra=["--preset", preset])
-        assert (run / "test.json").is_file()
+        sets = [item for item in FAST if "=" in item] + ["protocol.episodes=100"]
+        cfg = resolve_config("rcrl", preset=preset, env="Empty-5x5", overrides=parse_set(sets))
+        trainer = Trainer.create(cfg, tmp_path / preset, quiet=True)
+        chains, run_episode = [], trainer.algo.run_episode
+
+        def recording(*args, run_episode=run_episode, chains=chains, **kwargs):
+            record = run_episode(*args, **kwargs)
+            chains.extend(record.chains)
+            return record
+
+        trainer.algo.run_episode = recording
+        assert trainer.train()["episodes_trained"] == 100
+        assert chains
+        broken[preset] = sum(c.starts is not None and c.starts != c.states[:-1] for c in chains)
+    assert broken["levelled"] == 0
+    assert broken["default"] > 0, broken
 
 
 def test_path_pictures_tell_moves_by_hand_from_steps():

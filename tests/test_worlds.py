@@ -263,8 +263,11 @@ def test_goal_dict_view_and_vectorised_reward():
     check_env(env, skip_render_check=True)
 
 
-def test_stable_baselines3_her_buffer_accepts_the_view():
-    sb3 = pytest.importorskip("stable_baselines3")
+def test_stable_baselines3_her_relabels_through_the_view():
+    """SB3's HerReplayBuffer relabels goals through the view's compute_reward: every sampled reward is
+    0 exactly where the next achieved goal equals the (relabelled) desired goal, and relabelling
+    creates successes that the episodes' own goals did not have."""
+    pytest.importorskip("stable_baselines3")
     from stable_baselines3 import DQN, HerReplayBuffer
 
     env = GoalDictView(GridEnv(resolve_layout("Empty-5x5")))
@@ -273,15 +276,21 @@ def test_stable_baselines3_her_buffer_accepts_the_view():
         env,
         replay_buffer_class=HerReplayBuffer,
         replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
-        learning_starts=50,
-        buffer_size=1000,
+        learning_starts=10_000,  # no learning: only the buffer is under test
+        buffer_size=2000,
         seed=0,
         verbose=0,
     )
-    model.learn(200)
-    batch = model.replay_buffer.sample(16)
-    assert batch.rewards.shape == (16, 1)
-    assert sb3.__version__
+    model.learn(600)
+    batch = model.replay_buffer.sample(512)
+    achieved = batch.next_observations["achieved_goal"].numpy()
+    desired = batch.observations["desired_goal"].numpy()
+    rewards = batch.rewards.numpy().ravel()
+    expected = np.where((achieved == desired).all(axis=1), 0.0, -1.0)
+    assert np.array_equal(rewards, expected)
+    successes = int((rewards == 0).sum())
+    assert 50 < successes < 512  # 'future' goals are often reached, the episodes' own rarely by random moves
+    assert np.array_equal(env.compute_reward(achieved, desired, None), expected)
 
 
 def test_batched_world_agrees_with_the_single_world():

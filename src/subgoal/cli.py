@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from subgoal.errors import UpdateProcessError, UsageError
+from subgoal.errors import TrainingDiverged, UpdateProcessError, UsageError
 
 
 def _cmd_envs(args: argparse.Namespace) -> int:
@@ -24,9 +24,10 @@ def _cmd_envs(args: argparse.Namespace) -> int:
 
 
 def _cmd_oracle(args: argparse.Namespace) -> int:
-    from subgoal.worlds import Oracle, World, resolve_layout
+    from subgoal.worlds import Oracle, World, check_oracle_fits, resolve_layout
 
     layout = resolve_layout(args.env)
+    check_oracle_fits(layout)
     summary = Oracle(World(layout)).summary()
     print(f"world                         {layout.name} ({layout.width}x{layout.height})")
     print(f"free cells                    {summary.free_cells}")
@@ -81,6 +82,19 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except UpdateProcessError as exc:
         print(f"subgoal {args.command}: error: {exc}; resume the run to continue from its checkpoint", file=sys.stderr)
+        return 1
+    except TrainingDiverged as exc:
+        print(f"subgoal {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        print(
+            f"subgoal {args.command}: error: out of memory (a configuration too large for this machine?)",
+            file=sys.stderr,
+        )
+        return 1
+    except OSError as exc:
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"subgoal {args.command}: error: {exc.strerror or exc}{where}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"subgoal {args.command}: interrupted", file=sys.stderr)

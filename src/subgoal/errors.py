@@ -12,3 +12,8 @@ class CheckpointError(UsageError):
 class UpdateProcessError(RuntimeError):
     """The process running a learner's updates failed or is gone: one line and exit status 1
     (the run resumes from its newest checkpoint)."""
+
+
+class TrainingDiverged(RuntimeError):
+    """The networks went non-finite: one line naming the episode and exit status 1 (the run keeps
+    its last finite checkpoint)."""

@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from dataclasses import replace
 from pathlib import Path
 
 from subgoal.errors import UsageError
 from subgoal.experiments.config import save_yaml, to_dict
-from subgoal.experiments.files import atomic_write_json, atomic_write_text
+from subgoal.experiments.files import atomic_write_json, atomic_write_text, read_json
 from subgoal.experiments.setup import load_run_config
 from subgoal.experiments.study import Trial
 
@@ -59,7 +58,7 @@ def adopt_run(source: Path, trial: Trial, test: Path, dest: Path) -> None:
     writer = csv.DictWriter(text, fieldnames=fields, lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
-    result = json.loads(test.read_text())
+    result = read_json(test)
     dest.mkdir(parents=True, exist_ok=True)
     save_yaml(cfg, dest / "config.yaml")
     atomic_write_text(dest / "metrics.csv", text.getvalue())

@@ -17,7 +17,9 @@ import hashlib
 import io
 import json
 import os
+import re
 import shutil
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -112,15 +114,30 @@ def save_checkpoint(folder: Path, episode: int, identity: dict, state: dict, kee
     return final
 
 
+_NAME = re.compile(r"ep-\d{7}")
+
+
 def latest_checkpoint(folder: Path) -> Path | None:
+    """The checkpoint ``LATEST`` names, or, where LATEST is gone, the newest complete one (said on
+    stderr); ``None`` for a run without checkpoints. LATEST may name only a checkpoint of this
+    folder."""
     pointer = folder / "LATEST"
-    if not pointer.is_file():
+    if pointer.is_file():
+        name = pointer.read_text(errors="replace").strip()
+        if not _NAME.fullmatch(name):
+            raise CheckpointError(f"{str(pointer)!r} names {name!r}, which is not a checkpoint of this run")
+        return folder / name
+    complete = sorted(p for p in folder.glob("ep-*") if _NAME.fullmatch(p.name) and (p / _STATE).is_file())
+    if not complete:
         return None
-    return folder / pointer.read_text().strip()
+    print(f"subgoal: {pointer} is missing; using {complete[-1].name}, the newest complete checkpoint", file=sys.stderr)
+    return complete[-1]
 
 
-def load_checkpoint(path: Path, identity: dict) -> tuple[int, dict]:
-    """(episode, state) of a checkpoint folder; CheckpointError if it is corrupt or foreign."""
+def load_checkpoint(path: Path, identity: dict, may_lack: tuple[str, ...] = ()) -> tuple[int, dict]:
+    """(episode, state) of a checkpoint folder; CheckpointError if it is corrupt or foreign.
+
+    ``may_lack`` names identity keys that older checkpoints did not store."""
     try:
         meta = json.loads((path / _STATE).read_text())
     except FileNotFoundError:
@@ -128,24 +145,33 @@ def load_checkpoint(path: Path, identity: dict) -> tuple[int, dict]:
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
         raise CheckpointError(f"checkpoint {str(path)!r} is corrupt (unreadable state.json)") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise CheckpointError(f"{str(path)!r} is not a subgoal checkpoint (format {meta.get('format')!r})")
-    stored = meta.get("identity", {})
+        found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
+        raise CheckpointError(f"{str(path)!r} is not a subgoal checkpoint (format {found!r})")
+    stored = meta.get("identity")
+    hashes = meta.get("sha256")
+    if not isinstance(stored, dict) or not isinstance(hashes, dict) or "state" not in meta:
+        raise CheckpointError(f"checkpoint {str(path)!r} is corrupt (its state.json lacks identity, sha256 or state)")
     for key, value in identity.items():
+        if key in may_lack and key not in stored:
+            continue
         if stored.get(key) != value:
-            raise CheckpointError(f"checkpoint {str(path)!r} belongs to {key}={stored.get(key)!r}, not {key}={value!r}")
+            what = "the world's map" if key == "world_sha256" else f"{key}={stored.get(key)!r}"
+            raise CheckpointError(f"checkpoint {str(path)!r} belongs to {what}, not to this run's")
     blobs = {}
     for fname in (_TENSORS, _ARRAYS):
         try:
             data = (path / fname).read_bytes()
         except OSError:
             raise CheckpointError(f"checkpoint {str(path)!r} is missing {fname}") from None
-        if _sha256(data) != meta["sha256"].get(fname):
+        if _sha256(data) != hashes.get(fname):
             raise CheckpointError(f"checkpoint {str(path)!r} is corrupt ({fname} fails its checksum)")
         blobs[fname] = data
     try:
         tensors = load_tensors(blobs[_TENSORS]) if blobs[_TENSORS] else {}
         with np.load(io.BytesIO(blobs[_ARRAYS]), allow_pickle=False) as npz:
             arrays = {k: npz[k] for k in npz.files}
-    except Exception as exc:  # a checksummed file that still fails to parse
+        state = _unflatten(meta["state"], tensors, arrays)
+        episode = int(meta["episode"])
+    except Exception as exc:  # a checksummed file that still fails to parse, or names a missing entry
         raise CheckpointError(f"checkpoint {str(path)!r} cannot be read ({exc.__class__.__name__})") from None
-    return int(meta["episode"]), _unflatten(meta["state"], tensors, arrays)
+    return episode, state

@@ -15,8 +15,28 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from subgoal.experiments.trainer import Trainer
 
     if args.resume is not None:
-        if args.algo or args.env or args.set or args.config or args.episodes or args.seed is not None:
-            print("subgoal train: --resume continues a run as configured; give no other options", file=sys.stderr)
+        given = [
+            flag
+            for flag, value in (
+                ("--algo", args.algo),
+                ("--env", args.env),
+                ("--episodes", args.episodes),
+                ("--seed", args.seed),
+                ("--out", args.out),
+                ("--preset", args.preset),
+                ("--config", args.config),
+                ("--set", args.set),
+                ("--overwrite", args.overwrite or None),
+                ("--print-config", args.print_config or None),
+            )
+            if value is not None
+        ]
+        if given:
+            print(
+                f"subgoal train: error: --resume continues a run as it was configured; {given[0]} cannot change it "
+                "(give only --resume DIR and perhaps --quiet)",
+                file=sys.stderr,
+            )
             return 2
         trainer = Trainer.resume(args.resume, quiet=args.quiet)
         out = args.resume
@@ -26,12 +46,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
             return 2
         cfg = resolve_config(
             args.algo,
-            preset=args.preset,
+            preset=args.preset or "default",
             files=args.config or [],
             overrides=parse_set(args.set or []),
             env=args.env,
             seed=args.seed,
-            protocol={"episodes": args.episodes} if args.episodes else None,
+            protocol={"episodes": args.episodes} if args.episodes is not None else None,
         )
         if args.print_config:
             import yaml
@@ -80,6 +100,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     if set(options) - {"agent"} or not isinstance(agent, dict) or set(agent) - set(TEST_TIME_OPTIONS):
         allowed = ", ".join(f"agent.{k}" for k in TEST_TIME_OPTIONS)
         raise UsageError(f"eval --set takes only the test-time options {allowed}")
+    if args.episodes <= 0:
+        raise UsageError(f"--episodes must be positive, got {args.episodes}")
     trainer = Trainer.load(args.run, quiet=True)
     if trainer.episode == 0:
         print(f"subgoal eval: error: {args.run} has no checkpoint yet", file=sys.stderr)
@@ -178,10 +200,12 @@ def _run_study(study, out: Path, args) -> int:
     (out / "report.md").write_text(text)
     print(text)
     failed = [r for r in records if r["status"] == "failed"]
+    busy = [r for r in records if r["status"] == "busy"]
     if failed:
         print(f"subgoal study: {len(failed)} trial(s) failed; see their error.txt", file=sys.stderr)
-        return 1
-    return 0
+    if busy:
+        print(f"subgoal study: {len(busy)} trial(s) are held by another process and were left alone", file=sys.stderr)
+    return 1 if failed or busy else 0
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
@@ -247,7 +271,6 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--out", type=Path, help="run directory (default runs/ALGO-ENV-sSEED)")
     p.add_argument(
         "--preset",
-        default="default",
         help="configuration preset: default, thesis, original; lrgp also pose (3-D goals), rcrl also levelled",
     )
     p.add_argument("--config", type=Path, action="append", help="YAML file of configuration overrides")

@@ -8,6 +8,7 @@ and values of the wrong type or range are refused with one clear message.
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -79,6 +80,8 @@ class TrainConfig:
     def validate(self) -> None:
         from subgoal.algorithms import algorithm_entry
 
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2**63:
+            raise ValueError(f"seed must be an integer from 0 to 2^63 - 1, got {self.seed!r}")
         self.protocol.validate()
         self.agent.validate()
         if self.protocol.update_process and not algorithm_entry(self.algo).cls.update_process:
@@ -124,15 +127,14 @@ def _coerce(value: Any, annotation: Any, key: str) -> Any:
             raise UsageError(f"{key} must be true or false, got {value!r}")
         return value
     if annotation is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            if isinstance(value, float) and value.is_integer():
-                return int(value)
-            raise UsageError(f"{key} must be an integer, got {value!r}")
-        return value
+        number = _number(value, key, "an integer")
+        if isinstance(number, float):
+            if not number.is_integer():
+                raise UsageError(f"{key} must be an integer, got {value!r}")
+            return int(number)
+        return number
     if annotation is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise UsageError(f"{key} must be a number, got {value!r}")
-        return float(value)
+        return float(_number(value, key, "a number"))
     if annotation is str:
         if not isinstance(value, str):
             raise UsageError(f"{key} must be a string, got {value!r}")
@@ -140,6 +142,20 @@ def _coerce(value: Any, annotation: Any, key: str) -> Any:
     if annotation is Any:
         return value
     raise UsageError(f"{key}: unsupported type {annotation!r}")
+
+
+def _number(value: Any, key: str, kind: str) -> int | float:
+    """A finite number from YAML, including the forms YAML 1.1 leaves as strings (``1e-3``, ``5e5``)."""
+    if isinstance(value, str):
+        try:
+            value = int(value) if value.strip().lstrip("+-").isdigit() else float(value)
+        except ValueError:
+            raise UsageError(f"{key} must be {kind}, got {value!r}") from None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise UsageError(f"{key} must be {kind}, got {value!r}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise UsageError(f"{key} must be a finite number, got {value!r}")
+    return value
 
 
 def apply(obj, updates: dict, prefix: str = "") -> None:
@@ -181,20 +197,48 @@ def parse_set(items: list[str]) -> dict:
         if "=" not in item:
             raise UsageError(f"--set expects key=value, got {item!r}")
         key, raw = item.split("=", 1)
-        try:
-            pairs[key.strip()] = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            raise UsageError(f"--set {key}: cannot parse value {raw!r}") from None
+        pairs[key.strip()] = safe_yaml(raw, f"--set {key}")
     return dotted_to_nested(pairs)
 
 
-def load_yaml(path: str | Path) -> dict:
+MAX_YAML_BYTES = 1 << 20
+MAX_YAML_NODES = 100_000  # after aliases are expanded: a few hundred bytes of nested aliases can mean billions
+
+
+def _expanded_size(node: yaml.Node, sizes: dict[int, int]) -> int:
+    if id(node) not in sizes:
+        sizes[id(node)] = 0  # a recursive alias counts once
+        children = node.value if isinstance(node, yaml.SequenceNode) else []
+        if isinstance(node, yaml.MappingNode):
+            children = [item for pair in node.value for item in pair]
+        sizes[id(node)] = min(MAX_YAML_NODES + 1, 1 + sum(_expanded_size(c, sizes) for c in children))
+    return sizes[id(node)]
+
+
+def safe_yaml(text: str, source: str) -> Any:
+    """YAML's safe subset, refusing documents that expand beyond ``MAX_YAML_NODES`` (alias bombs)."""
+    if len(text) > MAX_YAML_BYTES:
+        raise UsageError(f"{source} is larger than {MAX_YAML_BYTES} bytes")
+    loader = yaml.SafeLoader(text)
     try:
-        data = yaml.safe_load(Path(path).read_text())
-    except OSError as exc:
-        raise UsageError(f"cannot read config file {str(path)!r}: {exc.strerror}") from None
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        if _expanded_size(node, {}) > MAX_YAML_NODES:
+            raise UsageError(f"{source} expands to more than {MAX_YAML_NODES:,} YAML nodes (nested aliases?)")
+        return loader.construct_document(node)
     except yaml.YAMLError as exc:
-        raise UsageError(f"config file {str(path)!r} is not valid YAML ({exc.__class__.__name__})") from None
+        raise UsageError(f"{source} is not valid YAML ({exc.__class__.__name__})") from None
+    except RecursionError:
+        raise UsageError(f"{source} nests too deeply") from None
+    finally:
+        loader.dispose()
+
+
+def load_yaml(path: str | Path) -> dict:
+    from subgoal.experiments.files import read_text
+
+    data = safe_yaml(read_text(path, "config file"), f"config file {str(path)!r}")
     if data is None:
         return {}
     if not isinstance(data, dict):

@@ -11,14 +11,15 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import traceback
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict
 from pathlib import Path
 
 from subgoal.errors import UsageError
 from subgoal.experiments.study import Trial
+from subgoal.processes import die_with_parent
 
 BACKENDS = ("local", "ray")
 
@@ -31,8 +32,9 @@ def run_trial(spec: dict, out: str) -> dict:
     """Train one trial to completion (or resume it); never raises."""
     import torch
 
+    from subgoal.experiments.rundir import RunBusyError, is_run_dir
     from subgoal.experiments.study import Trial
-    from subgoal.experiments.trainer import Trainer, is_run_dir
+    from subgoal.experiments.trainer import Trainer
 
     torch.set_num_threads(1)
     trial = Trial(**{**spec, "point": tuple(tuple(p) for p in spec["point"])})
@@ -49,6 +51,8 @@ def run_trial(spec: dict, out: str) -> dict:
         trainer.train()
         (path / "error.txt").unlink(missing_ok=True)
         return {"name": trial.name, "status": status}
+    except RunBusyError as exc:  # another live process trains it: leave its directory alone
+        return {"name": trial.name, "status": "busy", "error": str(exc)}
     except Exception as exc:  # isolate the failure; the study goes on
         path.mkdir(parents=True, exist_ok=True)
         (path / "error.txt").write_text(traceback.format_exc())
@@ -79,17 +83,40 @@ def run_trials(
     return done + run(pending, workers, address, on_result)
 
 
+def _worker_start(parent_pid: int) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it stops the workers
+    die_with_parent(parent_pid)
+
+
+def _run_job(job: tuple[dict, str]) -> dict:
+    return run_trial(*job)
+
+
+def _stop(signum, frame):
+    raise KeyboardInterrupt
+
+
 def _run_local(jobs, workers, address, on_result) -> list[dict]:
+    """A spawned interpreter per trial (no forked torch state). Ctrl-C or SIGTERM stops every
+    worker at once, leaving each trial its last checkpoint; a SIGKILLed parent takes its workers
+    with it (``die_with_parent``)."""
     if address:
         raise UsageError("--address is for the ray backend")
     results = []
-    context = multiprocessing.get_context("spawn")  # a clean interpreter per worker: no forked torch state
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context) as pool:
-        futures = [pool.submit(run_trial, spec, out) for spec, out in jobs]
-        for future in as_completed(futures):
-            record = future.result()
+    context = multiprocessing.get_context("spawn")
+    previous = signal.signal(signal.SIGTERM, _stop)
+    pool = context.Pool(min(workers, len(jobs)), initializer=_worker_start, initargs=(os.getpid(),), maxtasksperchild=1)
+    try:
+        for record in pool.imap_unordered(_run_job, jobs):
             results.append(record)
             on_result and on_result(record)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+        signal.signal(signal.SIGTERM, previous)
     return results
 
 

@@ -1,11 +1,16 @@
-"""Atomic file writes: a temporary file in the same folder, flushed, then renamed."""
+"""The run's files: atomic writes (a temporary file in the same folder, flushed, then renamed)
+and reads that name the file in one line when it is unreadable or not what it should be."""
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
 import tempfile
 from pathlib import Path
+
+from subgoal.errors import UsageError
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -27,9 +32,41 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         raise
 
 
+def read_text(path: Path, what: str = "file") -> str:
+    """A text file's content; an unreadable or non-UTF-8 file is one line naming it."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise UsageError(f"{what} {str(path)!r} is not UTF-8 text") from None
+    except OSError as exc:
+        raise UsageError(f"cannot read {what} {str(path)!r}: {exc.strerror}") from None
+
+
 def atomic_write_text(path: Path, text: str) -> None:
     atomic_write_bytes(path, text.encode())
 
 
 def atomic_write_json(path: Path, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
+
+
+def read_metric_rows(path: Path) -> list[dict]:
+    """The rows of a metrics.csv; a file that is not one is one line naming it."""
+    try:
+        rows = list(csv.DictReader(io.StringIO(read_text(path, "metrics file"))))
+        for row in rows:
+            int(row["episode"]), float(row["success_rate"])
+    except (KeyError, TypeError, ValueError, csv.Error):
+        raise UsageError(f"{str(path)!r} is not a metrics file of a subgoal run (unreadable rows)") from None
+    return rows
+
+
+def read_json(path: Path) -> dict:
+    """A test result; a file that is not one is one line naming it."""
+    try:
+        data = json.loads(read_text(path, "result file"))
+    except ValueError:
+        raise UsageError(f"{str(path)!r} is not valid JSON") from None
+    if not isinstance(data, dict):
+        raise UsageError(f"{str(path)!r} does not hold a test result")
+    return data

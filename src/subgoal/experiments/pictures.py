@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from subgoal.errors import UsageError
+from subgoal.worlds.limits import check_render_fits
 from subgoal.worlds.render import Renderer, save_gif, save_png
 
 
@@ -19,7 +21,8 @@ def _frames(world, trace, renderer: Renderer) -> list[np.ndarray]:
 
 def render_target(target: str, out: Path | None, episodes: int = 1, seed: int = 0) -> list[Path]:
     """Write pictures; returns the files written."""
-    from subgoal.experiments.trainer import Trainer, is_run_dir
+    from subgoal.experiments.rundir import is_run_dir
+    from subgoal.experiments.trainer import Trainer
 
     if episodes <= 0:
         raise ValueError(f"--episodes must be positive, got {episodes}")
@@ -28,7 +31,10 @@ def render_target(target: str, out: Path | None, episodes: int = 1, seed: int = 
     written: list[Path] = []
     if path.is_dir() and is_run_dir(path):
         trainer = Trainer.load(path, quiet=True)
+        if trainer.episode == 0:
+            raise UsageError(f"{str(path)!r} has no checkpoint yet: there is no trained agent to draw")
         world, algo = trainer.world, trainer.algo
+        check_render_fits(world.layout, world.max_steps + 1, Renderer.TILE)
         folder = Path(out) if out else path / "pictures"
         folder.mkdir(parents=True, exist_ok=True)
         renderer = Renderer(world.layout.walls)
@@ -52,6 +58,7 @@ def render_target(target: str, out: Path | None, episodes: int = 1, seed: int = 
 
     layout = resolve_layout(target)
     world = World(layout)
+    check_render_fits(layout, world.max_steps + 1, Renderer.TILE)
     renderer = Renderer(layout.walls)
     start, goal = world.sample_start_goal(rng)
     poses, pose = [start], start

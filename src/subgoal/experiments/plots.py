@@ -3,13 +3,13 @@ runs of one algorithm and world pooled as a mean with a 95% bootstrap band."""
 
 from __future__ import annotations
 
-import csv
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
 from subgoal.errors import UsageError
+from subgoal.experiments.files import read_metric_rows
 
 X_AXES = (("episode", "training episodes"), ("env_steps", "environment steps"), ("wall_seconds", "wall-clock (s)"))
 
@@ -18,7 +18,7 @@ def read_metrics(run: Path) -> dict[str, np.ndarray]:
     path = Path(run) / "metrics.csv"
     if not path.is_file():
         raise UsageError(f"{str(run)!r} has no metrics.csv")
-    rows = list(csv.DictReader(path.open()))
+    rows = read_metric_rows(path)
     if not rows:
         raise UsageError(f"{str(run)!r} has no evaluations yet")
     return {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]}

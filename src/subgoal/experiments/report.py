@@ -3,7 +3,6 @@ over seeds of the final-test metrics with a 95% percentile-bootstrap interval.""
 
 from __future__ import annotations
 
-import json
 import platform
 import re
 from collections import defaultdict
@@ -12,6 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from subgoal.errors import UsageError
+from subgoal.experiments.files import read_json, read_metric_rows
+
+_TOLERANCE = 1e-9  # success rates are fractions k/50 and their means: compare them as exact numbers
 
 
 def bootstrap_ci(values, rng: np.random.Generator, n_boot: int = 10_000, level: float = 0.95):
@@ -38,26 +40,30 @@ def _cell(values, rng, digits: int = 3) -> str:
 
 
 def sample_efficiency(
-    run: Path, reach: float = 0.9, stay: float = 0.95, window: int = 10, until: int | None = None
+    run: Path,
+    reach: float = 0.9,
+    stay: float = 0.95,
+    window: int = 10,
+    until: int | None = None,
+    unit: str = "episode",
 ) -> tuple[float, float]:
-    """The episode at which an evaluation first reaches ``reach``, and the first episode from
-    which the mean of the last ``window`` evaluations (500 episodes, the original's "sr") stays at
-    or above ``stay`` until the end (or episode ``until``); NaN when never."""
-    import csv
-
+    """Where an evaluation first reaches ``reach``, and the first point from which the mean of the
+    last ``window`` evaluations (500 episodes, the original's "sr") stays at or above ``stay`` until
+    the end (or episode ``until``); NaN when never. Both in ``unit``: a column of metrics.csv,
+    training episodes or environment steps (``env_steps``)."""
     path = Path(run) / "metrics.csv"
     if not path.is_file():
         return float("nan"), float("nan")
-    rows = [(int(r["episode"]), float(r["success_rate"])) for r in csv.DictReader(path.open())]
-    rows = [(e, sr) for e, sr in rows if until is None or e <= until]
-    first = next((e for e, sr in rows if sr >= reach), float("nan"))
-    rates = np.array([sr for _, sr in rows])
+    rows = [(int(r["episode"]), float(r["success_rate"]), int(r[unit])) for r in read_metric_rows(path)]
+    rows = [row for row in rows if until is None or row[0] <= until]
+    first = next((x for _, sr, x in rows if sr >= reach - _TOLERANCE), float("nan"))
+    rates = np.array([sr for _, sr, _ in rows])
     rolling = [rates[max(0, k - window + 1) : k + 1].mean() for k in range(len(rows))]
     stays = float("nan")
-    for (e, _), mean in zip(reversed(rows), reversed(rolling)):
-        if mean < stay:
+    for (_, _, x), mean in zip(reversed(rows), reversed(rolling)):
+        if mean < stay - _TOLERANCE:  # a window summing to exactly 9.5 of 10 is 0.95, not 0.9499999999999998
             break
-        stays = e
+        stays = x
     return first, stays
 
 
@@ -68,7 +74,7 @@ def collect(runs: list[Path], test_file: str = "test.json") -> dict[str, list[di
         path = Path(run) / test_file
         if not path.is_file():
             continue
-        result = json.loads(path.read_text())
+        result = read_json(path)
         result["_first_reach"], result["_stays"] = sample_efficiency(run, until=result["episodes_trained"])
         groups[re.sub(r"-s\d+$", "", Path(run).name)].append(result)
     return groups

@@ -8,13 +8,13 @@ from typing import Any
 from subgoal.algorithms import algorithm_entry
 from subgoal.errors import UsageError
 from subgoal.experiments.config import TrainConfig, apply, dotted_to_nested, load_yaml
-from subgoal.worlds import world_name
+from subgoal.worlds import is_map_path, world_name
 from subgoal.worlds.layout import Layout
 
 
 def canonical_env(name: str) -> str:
     """Short world name, or the map file path as given."""
-    if name.endswith(".txt") or Path(name).is_file():
+    if is_map_path(name):
         Layout.from_file(name)  # refuse a malformed map before anything runs
         return name
     return world_name(name)

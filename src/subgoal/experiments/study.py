@@ -76,7 +76,7 @@ class Trial:
             overrides=self.overrides,
             env=self.env,
             seed=self.seed,
-            protocol={"episodes": self.episodes} if self.episodes else None,
+            protocol={"episodes": self.episodes} if self.episodes is not None else None,
         )
 
 
@@ -97,6 +97,8 @@ def _seeds(value, where: str) -> list[int]:
             raise UsageError(f"{where} must be positive, got {value}")
         return list(range(value))
     if isinstance(value, list) and value and all(isinstance(v, int) and not isinstance(v, bool) for v in value):
+        if min(value) < 0:
+            raise UsageError(f"{where}: seeds must be non-negative, got {min(value)}")
         return value
     raise UsageError(f"{where} must be a positive count or a non-empty list of integers, got {value!r}")
 
@@ -137,7 +139,12 @@ def parse_study(spec: dict, source: str = "study") -> Study:
         raise UsageError(f"{source}: {exc}") from None
     seeds = _seeds(spec.get("seeds", 1), f"{source}: seeds")
     per_algo = {a: _seeds(v, f"{source}: seeds_per_algo.{a}") for a, v in (spec.get("seeds_per_algo") or {}).items()}
-    grid = spec.get("grid") or {}
+    episodes = spec.get("episodes")
+    if episodes is not None and (isinstance(episodes, bool) or not isinstance(episodes, int) or episodes <= 0):
+        raise UsageError(f"{source}: episodes must be a positive integer, got {episodes!r}")
+    grid = spec.get("grid", {})
+    if "grid" in spec and (grid is None or (isinstance(grid, list | dict) and not grid)):
+        raise UsageError(f"{source}: 'grid' is empty: leave it out for one condition, or give it values")
     if isinstance(grid, list):  # explicit grid points
         if not grid or not all(isinstance(p, dict) and p for p in grid):
             raise UsageError(f"{source}: a 'grid' list must hold non-empty mappings of key: value")
@@ -163,7 +170,7 @@ def parse_study(spec: dict, source: str = "study") -> Study:
                     env=env,
                     seed=seed,
                     preset=spec.get("preset", "default"),
-                    episodes=spec.get("episodes"),
+                    episodes=episodes,
                     overrides=dotted_to_nested(overrides),
                     point=tuple(point),
                 )

@@ -9,7 +9,6 @@ curves with bootstrap bands. Everything is computed from the trials' files.
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import warnings
 from collections import defaultdict
@@ -20,6 +19,7 @@ import numpy as np
 from subgoal.errors import UsageError
 from subgoal.experiments.config import load_yaml
 from subgoal.experiments.executors import trial_dir
+from subgoal.experiments.files import read_json
 from subgoal.experiments.plots import bootstrap_band, read_metrics
 from subgoal.experiments.report import machine, sample_efficiency
 from subgoal.experiments.study import Study, parse_study
@@ -88,9 +88,17 @@ def improvement_probabilities(groups: dict[str, np.ndarray], reps: int = BOOTSTR
     return out
 
 
-def _fmt(est: dict | None, key: str = "mean", digits: int = 3) -> str:
+MIN_SEEDS_FOR_INTERVAL = 5  # with fewer, a bootstrap interval of the mean is about the min-max range
+
+
+def _fmt(est: dict | None, key: str = "mean", digits: int = 3, values=None) -> str:
+    """A mean with its 95% interval; with fewer than 5 seeds the honest statement, the range."""
     if est is None or math.isnan(est[key]):
         return "–"
+    if values is not None and len(values) < MIN_SEEDS_FOR_INTERVAL:
+        if key != "mean":
+            return f"{est[key]:.{digits}f}"
+        return f"{est[key]:.{digits}f} ({len(values)} seeds: {min(values):.{digits}f}–{max(values):.{digits}f})"
     lo, hi = est[f"{key}_ci"]
     return f"{est[key]:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
@@ -111,7 +119,7 @@ def study_report(study_dir: Path) -> str:
     for trial in study.trials:
         folder = trial_dir(study_dir, trial)
         if (folder / "test.json").is_file():
-            by_condition[trial.condition].append((trial, json.loads((folder / "test.json").read_text())))
+            by_condition[trial.condition].append((trial, read_json(folder / "test.json")))
         elif (folder / "error.txt").is_file():
             failed.append((trial, (folder / "error.txt").read_text().strip().splitlines()[-1]))
         else:
@@ -126,10 +134,12 @@ def study_report(study_dir: Path) -> str:
     lines += [
         f"{len(results)} of {len(study.trials)} trials finished; episodes per trial {', '.join(map(str, episodes))}; "
         f"{wall / 60:.0f} min of training in all; machine: {machine()}. Each figure: mean over seeds "
-        f"[95% stratified-bootstrap interval, rliable, {BOOTSTRAP_REPS} resamples]; IQM the interquartile mean; "
-        f"the test is {results[0]['test_episodes'] if results else '–'} greedy episodes per trial. "
-        "Sample efficiency, median over seeds: the episode at which a 50-episode evaluation first reaches "
-        "0.9, and the first from which the mean of the last 10 evaluations (500 episodes) stays ≥ 0.95.",
+        f"[95% stratified-bootstrap interval, rliable, {BOOTSTRAP_REPS} resamples] with 5 seeds or more; with "
+        "fewer, the mean and the range of the seeds (such an interval would be about that range); IQM the "
+        f"interquartile mean; the test is {results[0]['test_episodes'] if results else '–'} greedy episodes per "
+        "trial. Sample efficiency, median over seeds, in training episodes and in environment steps (which "
+        "include preliminary acquisition's): where a 50-episode evaluation first reaches 0.9, and the first "
+        "point from which the mean of the last 10 evaluations (500 episodes) stays ≥ 0.95.",
         "",
     ]
     metrics_of = {
@@ -144,8 +154,9 @@ def study_report(study_dir: Path) -> str:
     thesis = study.thesis or {}
     lines += [
         "| condition | seeds | test success | success IQM | steps / optimal | mean steps (successes) | optimal "
-        "| subgoals | eval ≥ 0.9 at | ≥ 0.95 from | wall s / 1000 ep | thesis |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| subgoals | eval ≥ 0.9 at | ≥ 0.95 from | eval ≥ 0.9 at (env steps) | ≥ 0.95 from (env steps) "
+        "| wall s / 1000 ep | thesis |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for condition in sorted(by_condition):
         rows = by_condition[condition]
@@ -153,13 +164,19 @@ def study_report(study_dir: Path) -> str:
         subgoals = [r.get("subgoals_per_episode", float("nan")) for r in rs]
         per_k = np.median([1000 * r["wall_seconds"] / r["episodes_trained"] for r in rs])
         reach, stay = np.array([sample_efficiency(trial_dir(study_dir, t)) for t, _ in rows]).T
+        steps = [sample_efficiency(trial_dir(study_dir, t), unit="env_steps") for t, _ in rows]
+        reach_steps, stay_steps = np.array(steps).T
+        values = {name: [f(r) for r in rs] for name, f in metrics_of.items()}
         lines.append(
             f"| {condition} | {len(rs)} ({', '.join(str(t.seed) for t, _ in rows)}) "
-            f"| {_fmt(est['success'].get(condition))} | {_fmt(est['success'].get(condition), 'iqm')} "
-            f"| {_fmt(est['steps_over_optimal'].get(condition))} | {_fmt(est['mean_steps'].get(condition), digits=2)} "
+            f"| {_fmt(est['success'].get(condition), values=values['success'])} "
+            f"| {_fmt(est['success'].get(condition), 'iqm', values=values['success'])} "
+            f"| {_fmt(est['steps_over_optimal'].get(condition), values=values['steps_over_optimal'])} "
+            f"| {_fmt(est['mean_steps'].get(condition), digits=2, values=values['mean_steps'])} "
             f"| {np.mean([r['optimal_mean_steps'] for r in rs]):.3f} "
             f"| {'–' if np.isnan(subgoals).all() else f'{np.nanmean(subgoals):.2f}'} "
-            f"| {_median_episode(reach)} | {_median_episode(stay)} | {per_k:.1f} "
+            f"| {_median_episode(reach)} | {_median_episode(stay)} "
+            f"| {_median_episode(reach_steps)} | {_median_episode(stay_steps)} | {per_k:.1f} "
             f"| {thesis.get(condition, '–')} |"
         )
     by_world: dict[str, list[str]] = defaultdict(list)
@@ -170,7 +187,17 @@ def study_report(study_dir: Path) -> str:
             continue
         names = sorted(names)
         probs = improvement_probabilities({c: [r["success_rate"] for _, r in by_condition[c]] for c in names})
-        lines += ["", f"{world}: probability that the row's test success exceeds the column's (rliable), 95% interval:"]
+        seeds = min(len(by_condition[c]) for c in names)
+        caveat = (
+            ""
+            if seeds >= MIN_SEEDS_FOR_INTERVAL
+            else f" (with {seeds} seeds a condition, each probability compares a handful of runs: a tendency, "
+            "not a certainty)"
+        )
+        lines += [
+            "",
+            f"{world}: probability that the row's test success exceeds the column's (rliable), 95% interval{caveat}:",
+        ]
         lines += ["", "| P(row > column) | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
         for x in names:
             cells = ["–" if x == y else "{:.2f} [{:.2f}, {:.2f}]".format(*probs[(x, y)]) for y in names]
@@ -179,7 +206,7 @@ def study_report(study_dir: Path) -> str:
     if figure:
         lines += ["", f"![learning curves]({figure.relative_to(study_dir)})"]
     adopted = [
-        (t.name, json.loads((trial_dir(study_dir, t) / "adopted.json").read_text()))
+        (t.name, read_json(trial_dir(study_dir, t) / "adopted.json"))
         for rows in by_condition.values()
         for t, _ in rows
         if (trial_dir(study_dir, t) / "adopted.json").is_file()
@@ -213,24 +240,28 @@ def _curves(study_dir: Path, study: Study, by_condition) -> Path | None:
     if not envs:
         return None
     rng = np.random.default_rng(0)
-    fig, axes = plt.subplots(1, len(envs), figsize=(5.5 * len(envs), 3.8), squeeze=False)
-    for ax, env in zip(axes[0], envs):
-        for condition in sorted(by_condition):
-            rows = [(t, r) for t, r in by_condition[condition] if t.env == env]
-            if not rows:
-                continue
-            curves = [read_metrics(trial_dir(study_dir, t)) for t, _ in rows]
-            top = min(c["episode"][-1] for c in curves)
-            grid = np.linspace(curves[0]["episode"][0], top, 200)
-            stacked = np.stack([np.interp(grid, c["episode"], c["success_rate"]) for c in curves])
-            mean, lo, hi = bootstrap_band(stacked, rng)
-            (line,) = ax.plot(grid, mean, label=f"{condition} (n={len(rows)})")
-            ax.fill_between(grid, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
-        ax.set_title(Path(env).stem)
-        ax.set_xlabel("training episodes")
-        ax.set_ylabel("evaluation success (50 episodes)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="lower right")
+    fig, axes = plt.subplots(2, len(envs), figsize=(5.5 * len(envs), 7.2), squeeze=False)
+    for column, env in enumerate(envs):
+        for ax, x_key, x_label in (
+            (axes[0, column], "episode", "training episodes"),
+            (axes[1, column], "env_steps", "environment steps"),
+        ):
+            for condition in sorted(by_condition):
+                rows = [(t, r) for t, r in by_condition[condition] if t.env == env]
+                if not rows:
+                    continue
+                curves = [read_metrics(trial_dir(study_dir, t)) for t, _ in rows]
+                top = min(c[x_key][-1] for c in curves)
+                grid = np.linspace(max(c[x_key][0] for c in curves), top, 200)
+                stacked = np.stack([np.interp(grid, c[x_key], c["success_rate"]) for c in curves])
+                mean, lo, hi = bootstrap_band(stacked, rng)
+                (line,) = ax.plot(grid, mean, label=f"{condition} (n={len(rows)})")
+                ax.fill_between(grid, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
+            ax.set_title(Path(env).stem)
+            ax.set_xlabel(x_label)
+            ax.set_ylabel("evaluation success (50 episodes)")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     out = Path(study_dir) / "figures" / "learning-curves.png"
     out.parent.mkdir(parents=True, exist_ok=True)

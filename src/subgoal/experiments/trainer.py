@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
-import shutil
 import time
 from pathlib import Path
 
@@ -25,13 +23,15 @@ import torch
 from threadpoolctl import threadpool_limits
 
 from subgoal.algorithms import build_algorithm
-from subgoal.errors import CheckpointError, UsageError
+from subgoal.errors import CheckpointError, TrainingDiverged, UsageError
 from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from subgoal.experiments.config import TrainConfig, save_yaml
 from subgoal.experiments.evaluation import EVAL_STREAM, TEST_STREAM, evaluate
-from subgoal.experiments.files import atomic_write_json, atomic_write_text
+from subgoal.experiments.files import atomic_write_json, atomic_write_text, read_json, read_metric_rows, read_text
 from subgoal.experiments.report import machine
-from subgoal.worlds import Oracle, World, resolve_layout
+from subgoal.experiments.rundir import MARKER, RunLock, check_out_path, clear_run, is_empty, is_marked_run, write_marker
+from subgoal.worlds import Oracle, World, check_run_fits, is_map_path, resolve_layout
+from subgoal.worlds.layout import Layout
 
 METRIC_COLUMNS = [
     "episode",
@@ -70,20 +70,35 @@ RESULT_KEYS = [
 ]
 
 
-def make_world(cfg: TrainConfig) -> World:
-    return World(resolve_layout(cfg.env), cfg.agent.goal_mode, cfg.protocol.max_episode_steps)
+MAP_FILE = "map.txt"
 
 
-def identity(cfg: TrainConfig) -> dict:
-    """What a checkpoint must match to be loaded into this run."""
+def run_layout(cfg: TrainConfig, out: Path | None = None) -> Layout:
+    """The run's world: its own copy of a map file where it has one (so neither an edited map
+    nor another working directory changes the world of a run), else the world by name."""
+    stored = Path(out) / MAP_FILE if out is not None else None
+    if stored is not None and stored.is_file():
+        return Layout.from_ascii(read_text(stored, "the run's map"), name=Path(cfg.env).stem)
+    return resolve_layout(cfg.env)
+
+
+def make_world(cfg: TrainConfig, out: Path | None = None) -> World:
+    return World(run_layout(cfg, out), cfg.agent.goal_mode, cfg.protocol.max_episode_steps)
+
+
+def identity(cfg: TrainConfig, world: World) -> dict:
+    """What a checkpoint must match to be loaded into this run: the algorithm, the world (its
+    name and the hash of its map) and the state format."""
     from subgoal.algorithms import algorithm_entry
 
     version = algorithm_entry(cfg.algo).cls.state_version
-    return {"algo": cfg.algo, "env": cfg.env, "goal_mode": cfg.agent.goal_mode, "state_version": version}
-
-
-def is_run_dir(path: Path) -> bool:
-    return (path / "config.yaml").is_file()
+    return {
+        "algo": cfg.algo,
+        "env": cfg.env,
+        "goal_mode": cfg.agent.goal_mode,
+        "state_version": version,
+        "world_sha256": world.layout.sha256(),
+    }
 
 
 class Trainer:
@@ -100,9 +115,12 @@ class Trainer:
         self.cfg = cfg
         self.out = Path(out)
         self.quiet = quiet
+        self._lock: RunLock | None = None
         torch.set_num_threads(cfg.protocol.torch_threads)
         threadpool_limits(cfg.protocol.torch_threads, user_api="blas")  # OpenBLAS would take every core
-        self.world = make_world(cfg)
+        layout = run_layout(cfg, self.out)
+        check_run_fits(layout, cfg.algo)
+        self.world = World(layout, cfg.agent.goal_mode, cfg.protocol.max_episode_steps)
         self.oracle = Oracle(self.world)
         self.algo = build_algorithm(cfg.algo, self.world, cfg.agent, cfg.seed)
         self.episode = 0
@@ -114,18 +132,34 @@ class Trainer:
     # --- run directory --------------------------------------------------------
     @classmethod
     def create(cls, cfg: TrainConfig, out: Path, overwrite: bool = False, quiet: bool = False) -> Trainer:
+        """A new run in ``out``; with ``overwrite`` it replaces a subgoal run there (only the files
+        the run wrote: anything else in the folder stays)."""
         out = Path(out)
-        if out.exists() and any(out.iterdir()):
-            if not is_run_dir(out):
-                raise UsageError(f"{str(out)!r} exists and is not a run directory; choose another --out")
-            if not overwrite:
-                raise UsageError(f"{str(out)!r} already holds a run; use --resume to continue it or --overwrite")
-        trainer = cls(cfg, out, quiet)  # validates before anything is deleted
-        if out.exists() and overwrite:
-            shutil.rmtree(out)
-        out.mkdir(parents=True, exist_ok=True)
-        save_yaml(cfg, out / "config.yaml")
-        atomic_write_text(out / "metrics.csv", ",".join(METRIC_COLUMNS) + "\n")
+        check_out_path(out)
+        trainer = cls(cfg, out, quiet)  # validates before anything is written or deleted
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            trainer._lock = RunLock(out)  # a second writer is refused from here on
+            if not is_empty(out):
+                if not is_marked_run(out):
+                    raise UsageError(
+                        f"{str(out)!r} holds files and is not a run that subgoal wrote (no {MARKER}); "
+                        "nothing was changed: choose another --out"
+                    )
+                if not overwrite:
+                    raise UsageError(f"{str(out)!r} already holds a run; use --resume to continue it or --overwrite")
+                clear_run(out)
+            write_marker(out)
+            save_yaml(cfg, out / "config.yaml")
+            if is_map_path(cfg.env):
+                atomic_write_text(out / MAP_FILE, trainer.world.layout.to_ascii())
+            atomic_write_text(out / "metrics.csv", ",".join(METRIC_COLUMNS) + "\n")
+        except OSError as exc:
+            trainer.release()
+            raise UsageError(f"cannot write the run directory {str(out)!r}: {exc.strerror}") from None
+        except UsageError:
+            trainer.release()
+            raise
         return trainer
 
     @classmethod
@@ -142,13 +176,32 @@ class Trainer:
 
     @classmethod
     def resume(cls, out: Path, quiet: bool = False) -> Trainer:
-        """Continue an interrupted run: restore its checkpoint, forget later metric rows."""
-        trainer = cls.load(out, quiet)
-        trainer._truncate_metrics()
+        """Continue an interrupted run: hold its directory, restore its checkpoint, forget later
+        metric rows."""
+        from subgoal.experiments.setup import load_run_config
+
+        out = Path(out)
+        load_run_config(out)  # one line for a folder that is no run, before a lock file is made there
+        lock = RunLock(out)
+        try:
+            trainer = cls.load(out, quiet)
+            trainer._lock = lock
+            trainer._truncate_metrics()
+        except BaseException:
+            lock.release()
+            raise
         return trainer
 
+    def release(self) -> None:
+        """Let another process write the run directory."""
+        if self._lock is not None:
+            self._lock.release()
+            self._lock = None
+
     def _restore(self, ckpt: Path) -> None:
-        episode, state = load_checkpoint(ckpt, identity(self.cfg))
+        # checkpoints from before the world's hash was stored: a registered world's name fixes its map
+        legacy = () if is_map_path(self.cfg.env) else ("world_sha256",)
+        episode, state = load_checkpoint(ckpt, identity(self.cfg, self.world), may_lack=legacy)
         try:
             self.algo.load_state_dict(state["algorithm"])
         except (KeyError, AttributeError, RuntimeError, ValueError, TypeError) as exc:
@@ -160,7 +213,7 @@ class Trainer:
     def _truncate_metrics(self) -> None:
         """Drop metric rows written after the checkpoint we resume from."""
         path = self.out / "metrics.csv"
-        rows = list(csv.DictReader(path.open())) if path.is_file() else []
+        rows = read_metric_rows(path) if path.is_file() else []
         kept = [r for r in rows if int(r["episode"]) <= self.episode]
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=METRIC_COLUMNS)
@@ -174,14 +227,20 @@ class Trainer:
             "env_steps": self.env_steps,
             "wall_seconds": self.wall_seconds,
         }
-        save_checkpoint(self.out / "checkpoints", self.episode, identity(self.cfg), state)
+        if not _finite(state["algorithm"]):
+            raise TrainingDiverged(
+                f"the networks hold non-finite values by episode {self.episode} (the loss diverged); "
+                "the run keeps its last finite checkpoint: try a smaller learning rate"
+            )
+        save_checkpoint(self.out / "checkpoints", self.episode, identity(self.cfg, self.world), state)
 
     # --- the loop ------------------------------------------------------------------
     def train(self) -> dict:
         """Train to ``protocol.episodes``, evaluating and checkpointing on the way; then test."""
         p = self.cfg.protocol
         if (self.out / "test.json").is_file():
-            return json.loads((self.out / "test.json").read_text())
+            self.release()
+            return read_json(self.out / "test.json")
         writer = _tensorboard(self.out, purge_step=self.episode)
         bar = _progress(p.episodes, self.episode, self.cfg, self.quiet)
         if p.update_process:
@@ -209,11 +268,12 @@ class Trainer:
                         self._checkpoint()
                     self.wall_seconds += time.perf_counter() - tic
                     tic = time.perf_counter()
+            return self.final_test()
         finally:
             self.algo.close()
             bar.close()
             writer.close()
-        return self.final_test()
+            self.release()  # this trainer writes no more, whether it finished or was stopped
 
     def _evaluate_and_log(self, writer) -> dict:
         eval_index = self.episode // self.cfg.protocol.eval_every
@@ -242,7 +302,9 @@ class Trainer:
 
     def final_test(self, episodes: int | None = None, seed: int | None = None, write: bool = True) -> dict:
         """The final greedy test on its own stream; written to test.json."""
-        n = episodes or self.cfg.protocol.test_episodes
+        n = self.cfg.protocol.test_episodes if episodes is None else episodes
+        if n <= 0:
+            raise UsageError(f"test episodes must be positive, got {n}")
         test_seed = self.cfg.seed if seed is None else seed
         rng = np.random.default_rng([test_seed, TEST_STREAM])
         tic = time.perf_counter()
@@ -272,8 +334,19 @@ def _last_eval_success(path: Path, rows: int) -> float:
     """Mean success of the last evaluations (the thesis's "last 500 episodes" figure)."""
     if not path.is_file():
         return float("nan")
-    values = [float(r["success_rate"]) for r in csv.DictReader(path.open())]
+    values = [float(r["success_rate"]) for r in read_metric_rows(path)]
     return float(np.mean(values[-max(rows, 1) :])) if values else float("nan")
+
+
+def _finite(state) -> bool:
+    """Whether every floating-point tensor of a state (networks, optimiser moments) is finite."""
+    if isinstance(state, torch.Tensor):
+        return not state.is_floating_point() or bool(torch.isfinite(state).all())
+    if isinstance(state, dict):
+        return all(_finite(v) for v in state.values())
+    if isinstance(state, list | tuple):
+        return all(_finite(v) for v in state)
+    return True
 
 
 def _fmt(value) -> str:

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+MAX_RELABELS = 100  # the HER paper used k = 4 or 8; beyond a hundred the copies only repeat goals
+
 
 @dataclass
 class HERConfig:
@@ -25,8 +27,10 @@ class HERConfig:
     terminal_on_success: bool = True
 
     def validate(self) -> None:
-        if self.relabels < 0:
-            raise ValueError(f"her.relabels must be >= 0, got {self.relabels}")
+        if not 0 <= self.relabels <= MAX_RELABELS:
+            raise ValueError(
+                f"her.relabels must be from 0 to {MAX_RELABELS} (each copies every transition), got {self.relabels}"
+            )
 
 
 def future_relabel(

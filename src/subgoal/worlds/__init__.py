@@ -4,8 +4,9 @@ from subgoal.worlds.batched import BatchedWorld
 from subgoal.worlds.core import GOAL_MODES, N_ACTIONS, N_DIRS, World
 from subgoal.worlds.env import GoalDictView, GridEnv
 from subgoal.worlds.layout import Layout
+from subgoal.worlds.limits import WorldTooLarge, check_oracle_fits, check_render_fits, check_run_fits
 from subgoal.worlds.oracle import Oracle
-from subgoal.worlds.registry import WORLDS, make_env, register_all, resolve_layout, world_name
+from subgoal.worlds.registry import WORLDS, is_map_path, make_env, register_all, resolve_layout, world_name
 
 __all__ = [
     "BatchedWorld",
@@ -18,6 +19,11 @@ __all__ = [
     "Oracle",
     "WORLDS",
     "World",
+    "WorldTooLarge",
+    "check_oracle_fits",
+    "check_render_fits",
+    "check_run_fits",
+    "is_map_path",
     "make_env",
     "register_all",
     "resolve_layout",

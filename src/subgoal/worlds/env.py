@@ -12,6 +12,7 @@ which terminates; truncation after ``max_steps``.
 
 from __future__ import annotations
 
+import operator
 from typing import Any
 
 import gymnasium as gym
@@ -98,7 +99,13 @@ class GridEnv(gym.Env):
         return self._obs(), self._info()
 
     def step(self, action):
-        self.pose = pose = self._next[self.pose][action]
+        try:
+            a = operator.index(action)
+        except TypeError:
+            a = -1
+        if not 0 <= a < N_ACTIONS:  # a negative index would otherwise pick an action from the end
+            raise ValueError(f"action {action!r} is not in the action space Discrete({N_ACTIONS})")
+        self.pose = pose = self._next[self.pose][a]
         self.steps += 1
         terminated = self._goal_of_pose[pose] == self.goal
         truncated = self.steps >= self.world.max_steps and not terminated

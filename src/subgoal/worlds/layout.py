@@ -8,7 +8,7 @@ the top left with y pointing down.
 
 from __future__ import annotations
 
-from collections import deque
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -75,14 +75,16 @@ class Layout:
             bad = set(row) - {WALL, FREE}
             if bad:
                 raise ValueError(f"layout {name!r}: unknown character {sorted(bad)[0]!r} in row {y}; use '#' and '.'")
-        walls = np.array([[c == WALL for c in row] for row in rows], dtype=bool)
+        walls = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8).reshape(len(rows), -1) == ord(WALL)
         return cls(name=name, walls=walls)
 
     @classmethod
     def from_file(cls, path: str | Path) -> Layout:
         path = Path(path)
         try:
-            text = path.read_text()
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise ValueError(f"map file {str(path)!r} is not UTF-8 text") from None
         except OSError as exc:
             raise ValueError(f"cannot read map file {str(path)!r}: {exc.strerror}") from None
         return cls.from_ascii(text, name=path.stem)
@@ -90,22 +92,18 @@ class Layout:
     def to_ascii(self) -> str:
         return "\n".join("".join(WALL if w else FREE for w in row) for row in self.walls) + "\n"
 
+    def sha256(self) -> str:
+        """The map's fingerprint: equal for equal walls, whatever the name."""
+        return hashlib.sha256(self.to_ascii().encode()).hexdigest()
+
 
 def _unreachable_cells(walls: np.ndarray) -> list[tuple[int, int]]:
-    """Free cells outside the connected component of the first free cell."""
-    height, width = walls.shape
-    free = np.argwhere(~walls)
-    start = tuple(free[0])
-    seen = np.zeros_like(walls)
-    seen[start] = True
-    queue = deque([start])
-    while queue:
-        y, x = queue.popleft()
-        for ny, nx in ((y + 1, x), (y - 1, x), (y, x + 1), (y, x - 1)):
-            if 0 <= ny < height and 0 <= nx < width and not walls[ny, nx] and not seen[ny, nx]:
-                seen[ny, nx] = True
-                queue.append((ny, nx))
-    return [(int(x), int(y)) for y, x in np.argwhere(~walls & ~seen)]
+    """Free cells outside the connected component (4-neighbourhood) of the first free cell."""
+    from scipy.ndimage import label
+
+    components, _ = label(~walls)
+    first = components[tuple(np.argwhere(~walls)[0])]
+    return [(int(x), int(y)) for y, x in np.argwhere(~walls & (components != first))]
 
 
 def empty_map(size: int) -> str:

@@ -7,6 +7,7 @@ optimum rather than to another learner.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,8 +15,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
 from subgoal.worlds.core import N_ACTIONS, N_DIRS, World
-
-_CHUNK = 1024
+from subgoal.worlds.limits import ORACLE_CACHE_BYTES
 
 
 @dataclass(frozen=True)
@@ -28,26 +28,44 @@ class OptimumSummary:
 
 
 class Oracle:
-    """Shortest-path distances of one world, computed lazily per start pose."""
+    """Shortest-path distances of one world, computed lazily per start pose.
 
-    def __init__(self, world: World):
+    Args:
+        world: The world.
+        cache_bytes: Distance rows kept for reuse, least recently used dropped first (a row is
+            4 bytes a pose); also the size of one batch of breadth-first searches.
+    """
+
+    def __init__(self, world: World, cache_bytes: int = ORACLE_CACHE_BYTES):
         self.world = world
+        row_bytes = world.n_poses * 4
+        self.max_rows = max(1, cache_bytes // row_bytes)
+        self._chunk = max(1, min(1024, cache_bytes // (row_bytes * 2 * 3)))  # float64 rows and their reductions
         rows = np.repeat(np.arange(world.n_poses), N_ACTIONS)
         cols = world.next_pose.ravel()
         keep = rows != cols  # bumping a wall is a self-loop: never on a shortest path
         self._graph = csr_matrix((np.ones(keep.sum()), (rows[keep], cols[keep])), shape=(world.n_poses, world.n_poses))
-        self._rows: dict[int, np.ndarray] = {}
+        self._rows: OrderedDict[int, np.ndarray] = OrderedDict()
 
     def pose_distances(self, starts) -> np.ndarray:
         """(len(starts), n_poses) int32 array: steps from each start pose to every pose."""
         starts = np.atleast_1d(np.asarray(starts, dtype=np.int64))
-        missing = np.unique([s for s in starts.tolist() if s not in self._rows])
-        for lo in range(0, len(missing), _CHUNK):
-            chunk = missing[lo : lo + _CHUNK]
+        rows = {s: self._rows[s] for s in starts.tolist() if s in self._rows}
+        for s in rows:
+            self._rows.move_to_end(s)
+        missing = np.unique([s for s in starts.tolist() if s not in rows])
+        for lo in range(0, len(missing), self._chunk):
+            chunk = missing[lo : lo + self._chunk]
             dist = shortest_path(self._graph, method="D", unweighted=True, indices=chunk)
             for s, row in zip(chunk.tolist(), dist.astype(np.int32)):
-                self._rows[s] = row
-        return np.stack([self._rows[s] for s in starts.tolist()])
+                rows[s] = self._rows[s] = row
+                if len(self._rows) > self.max_rows:
+                    self._rows.popitem(last=False)
+        return np.stack([rows[s] for s in starts.tolist()])
+
+    @property
+    def cached_bytes(self) -> int:
+        return sum(row.nbytes for row in self._rows.values())
 
     def steps(self, starts, goals) -> np.ndarray:
         """Optimal steps from each start pose to its goal id (pose or cell, by goal mode)."""
@@ -69,8 +87,8 @@ class Oracle:
         total_pose = 0.0
         total_pos = 0.0
         longest = 0
-        for lo in range(0, w.n_poses, _CHUNK):
-            starts = np.arange(lo, min(lo + _CHUNK, w.n_poses))
+        for lo in range(0, w.n_poses, self._chunk):
+            starts = np.arange(lo, min(lo + self._chunk, w.n_poses))
             dist = shortest_path(self._graph, method="D", unweighted=True, indices=starts)
             by_pose = dist.reshape(len(starts), w.n_cells, N_DIRS)
             other = np.arange(w.n_cells)[None, :] != (starts // N_DIRS)[:, None]

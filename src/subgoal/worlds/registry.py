@@ -93,9 +93,14 @@ def world_name(name: str) -> str:
     raise ValueError(f"unknown world {name!r}{hint}")
 
 
+def is_map_path(name: str) -> bool:
+    """Whether a world name is a path to an ASCII map file rather than a registered name."""
+    return name.endswith(".txt") or Path(name).is_file()
+
+
 def resolve_layout(name: str) -> Layout:
     """A layout from any world name, or from a path to an ASCII map file."""
-    if name.endswith(".txt") or Path(name).is_file():
+    if is_map_path(name):
         return Layout.from_file(name)
     return _layout(world_name(name))
 

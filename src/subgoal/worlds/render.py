@@ -59,7 +59,9 @@ def _background(walls: np.ndarray, tile: int) -> np.ndarray:
 class Renderer:
     """Draws frames of one layout at a fixed tile size."""
 
-    def __init__(self, walls: np.ndarray, tile: int = 32):
+    TILE = 32
+
+    def __init__(self, walls: np.ndarray, tile: int = TILE):
         self.tile = tile
         self.background = _background(walls, tile)
 

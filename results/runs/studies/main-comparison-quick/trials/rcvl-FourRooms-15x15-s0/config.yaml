@@ -54,16 +54,12 @@ agent:
   high_horizon: 15
   mc_variant: thesis
   high_reward: runs
-  subgoal_match: cell
   low_learning: true
   goal_mode: pose
-  shortcut: test
-  retry_stuck: true
   radius: 1
   symmetric: false
   candidate_q: min
   exclude_current_cell: true
-  exclude_stack: true
   value_estimation: false
   preliminary:
     samples: 0

@@ -56,13 +56,10 @@ agent:
   high_reward: runs
   low_learning: true
   goal_mode: pose
-  shortcut: never
-  retry_stuck: false
   radius: 1
   symmetric: false
   candidate_q: min
   exclude_current_cell: true
-  exclude_stack: false
   value_estimation: false
   preliminary:
     samples: 0

@@ -57,13 +57,10 @@ agent:
   subgoal_match: cell
   low_learning: true
   goal_mode: pose
-  shortcut: never
-  retry_stuck: false
   radius: 1
   symmetric: false
   candidate_q: min
   exclude_current_cell: true
-  exclude_stack: false
   value_estimation: true
   preliminary:
     samples: 0

@@ -1,0 +1,112 @@
+"""A run directory: what marks it as a subgoal run, what the run writes there, and the lock
+that keeps a second writer out while one process holds it.
+
+The lock is an ``flock`` on ``.lock``: the kernel drops it when its process ends, however it
+ends, so a killed run never leaves a lock behind that blocks its resume.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import shutil
+from pathlib import Path
+
+from subgoal.errors import UsageError
+
+MARKER = "subgoal-run.json"
+LOCK = ".lock"
+MARKER_FORMAT = "subgoal-run/1"
+# Everything a run (and the commands on it) writes into its directory; nothing else is ever deleted.
+RUN_FILES = (
+    MARKER,
+    LOCK,
+    "config.yaml",
+    "metrics.csv",
+    "map.txt",
+    "test.json",
+    "test-ep*.json",
+    "events.out.tfevents.*",
+    "error.txt",
+    "adopted.json",
+    "checkpoints",
+    "pictures",
+)
+
+
+class RunBusyError(UsageError):
+    """Another live process holds the run directory."""
+
+
+def is_run_dir(path: Path) -> bool:
+    """A run directory, marked or from before the marker existed (it has a config.yaml)."""
+    return (Path(path) / "config.yaml").is_file()
+
+
+def is_marked_run(path: Path) -> bool:
+    try:
+        return json.loads((Path(path) / MARKER).read_text()).get("format") == MARKER_FORMAT
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def check_out_path(out: Path) -> None:
+    """Refuse an output path that cannot be a run directory, before anything is written."""
+    try:
+        str(out).encode("utf-8")
+    except UnicodeEncodeError:
+        raise UsageError(f"the run directory {str(out)!r} is not a UTF-8 path; choose another --out") from None
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{str(out)!r} is a file, not a directory; choose another --out")
+
+
+def is_empty(out: Path) -> bool:
+    """Nothing in ``out`` but (perhaps) the lock."""
+    return all(p.name == LOCK for p in out.iterdir())
+
+
+def clear_run(out: Path) -> None:
+    """Delete what a run wrote into ``out`` (the lock stays: its holder is replacing the run)."""
+    for pattern in RUN_FILES:
+        for path in out.glob(pattern):
+            if path.name == LOCK:
+                continue
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path)
+            else:
+                path.unlink()
+
+
+def write_marker(out: Path) -> None:
+    from subgoal.experiments.files import atomic_write_json
+
+    atomic_write_json(out / MARKER, {"format": MARKER_FORMAT})
+
+
+class RunLock:
+    """An exclusive hold on a run directory for the life of this process (or until ``release``)."""
+
+    def __init__(self, out: Path):
+        self._fd: int | None = None
+        self.path = Path(out) / LOCK
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise RunBusyError(
+                f"{str(out)!r} is in use by another process (pid {holder}); wait for it to finish or stop it"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        self._fd = fd
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor drops the flock
+            self._fd = None
+
+    def __del__(self) -> None:
+        self.release()
