@@ -50,6 +50,38 @@ OUT=docs/results.md
       echo
     fi
   done
+  echo "## RCVL three ways: as the thesis, the thesis's decisions with our training, today's defaults"
+  echo
+  echo "The same protocol (25k episodes, 50 × 50 evaluations, a 1000-episode test); the rows differ only in"
+  echo "the keys named (\`subgoal train --algo rcvl --print-config\` shows every key; tests/test_presets.py gives"
+  echo "each thesis value its source)."
+  echo
+  echo "- **As the thesis** (\`subgoal study rcvl-thesis\`: \`--preset thesis\`, 5 seeds a world)."
+  echo "- **The thesis's decisions, our training** (the main comparison's RCVL trials): \`--preset thesis\` but for"
+  echo "  \`agent.subgoal_match: cell\` (a subgoal reached on its cell), \`agent.high.encoding: onehot\`,"
+  echo "  \`agent.high.policy_every: 5\` (actor and V on every fifth critic step), \`agent.candidate_q: min\` and"
+  echo "  \`agent.exclude_current_cell: true\`. Before 2026-12-16 these rows were labelled \"as the thesis\"."
+  echo "- **Today's defaults** (\`subgoal study rcvl-improved\`): the row above plus \`agent.exclude_stack: true\`,"
+  echo "  and at test time \`agent.shortcut: test\`, \`agent.retry_stuck: true\`, \`agent.step_tiebreak: test\`"
+  echo "  (FourRooms: \`test-step-tiebreak.json\`, the trials predate the option; Empty: \`test.json\`)."
+  echo
+  for world in FourRooms-15x15 Empty-15x15; do
+    tiebreak=test.json
+    [ "$world" = FourRooms-15x15 ] && tiebreak=test-step-tiebreak.json
+    for row in "rcvl-thesis:test.json:As the thesis" \
+               "main-comparison:test.json:The thesis's decisions, our training" \
+               "rcvl-improved:$tiebreak:Today's defaults"; do
+      study=${row%%:*}; rest=${row#*:}; file=${rest%%:*}; label=${rest#*:}
+      echo "$world, $label:"
+      echo
+      if ls results/runs/studies/$study/trials/rcvl-$world-s*/$file >/dev/null 2>&1; then
+        $S report results/runs/studies/$study/trials/rcvl-$world-s* --test-file "$file" | sed '1,2d'
+      else
+        echo "not run yet (\`subgoal study $study\`)."
+      fi
+      echo
+    done
+  done
   echo "## Studies"
   echo
   echo "Main comparison: the RCVL trials trained with the code of commit 9cedf4f, which scored vicinity"

@@ -186,6 +186,7 @@ def study_report(study_dir: Path) -> str:
         if len(names) < 2:
             continue
         names = sorted(names)
+        lines += _equal_interaction(study_dir, by_condition, world, names)
         probs = improvement_probabilities({c: [r["success_rate"] for _, r in by_condition[c]] for c in names})
         seeds = min(len(by_condition[c]) for c in names)
         caveat = (
@@ -219,6 +220,29 @@ def study_report(study_dir: Path) -> str:
     if missing:
         lines += ["", f"Not finished: {', '.join(t.name for t in missing)}"]
     return "\n".join(lines) + "\n"
+
+
+def _equal_interaction(study_dir: Path, by_condition, world: str, names: list[str]) -> list[str]:
+    """Conditions that spend different interaction per episode (preliminary acquisition, say)
+    compared at the same environment steps: where the leanest trial of the world ends."""
+    curves = {c: [read_metrics(trial_dir(study_dir, t)) for t, _ in by_condition[c]] for c in names}
+    budget = min(c["env_steps"][-1] for runs in curves.values() for c in runs)
+    lines = [
+        "",
+        f"{world} at equal interaction: the mean evaluation success of the last 10 evaluations (500 episodes) "
+        f"before {budget:,.0f} environment steps, where the leanest trial ends; mean over seeds (range):",
+        "",
+        "| condition | evaluation success | training episodes by then (median) |",
+        "|---|---|---|",
+    ]
+    for c in names:
+        means, episodes = [], []
+        for run in curves[c]:
+            within = run["env_steps"] <= budget
+            means.append(float(np.mean(run["success_rate"][within][-10:])) if within.any() else float("nan"))
+            episodes.append(run["episode"][within][-1] if within.any() else 0)
+        lines.append(f"| {c} | {np.mean(means):.3f} ({min(means):.3f}–{max(means):.3f}) | {np.median(episodes):,.0f} |")
+    return lines
 
 
 def _median_episode(episodes: np.ndarray) -> str:

@@ -1,8 +1,9 @@
 """How much memory a world needs, estimated from its map before anything large is allocated.
 
 The tables that grow with the world: the hierarchies' reachability bits (poses x goals / 8 bytes)
-and vicinity memory (cells x poses bytes), the oracle's distance rows (4 bytes a pose each, in a
-bounded cache), and pictures (tile^2 x 3 bytes a cell, a frame per step). A world whose estimate
+and vicinity memory (cells x poses bytes), a network pass over every pose (about 4 KB a pose of
+activations), the oracle's distance rows (4 bytes a pose each, in a bounded cache), and pictures
+(tile^2 x 3 bytes a cell, a frame per step). A world whose estimate
 exceeds the limit (``SUBGOAL_MEMORY_LIMIT`` bytes, else 80% of this machine's memory) is refused
 with one line that names its size and the memory it would need.
 """
@@ -48,6 +49,7 @@ def run_bytes(layout: Layout, algo: str) -> int:
     cells = int((~layout.walls).sum())
     poses = cells * N_DIRS
     tables = poses * 3 * 8 * 2  # the transition table and the oracle's sparse graph
+    tables += poses * 4 * 1024  # a network pass over every pose (greedy tables): activations, input features
     if algo in HIERARCHIES:
         tables += poses * ((poses + 7) // 8) + cells * poses  # reachability bits, vicinity memory
     return tables + ORACLE_CACHE_BYTES

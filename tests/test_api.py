@@ -1,0 +1,72 @@
+"""The Python API: the same runs as the command line, and an agent that acts in a Gymnasium env."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from helpers import metrics_without_wall, train
+
+import subgoal
+from subgoal.errors import UsageError
+
+SMALL = {"protocol.eval_every": 25, "protocol.eval_episodes": 20, "protocol.test_episodes": 50}
+
+
+def test_api_train_is_the_cli_run(tmp_path):
+    cli = train(tmp_path, "cli", algo="ddqn-her", env="Empty-5x5", episodes=75)
+    run = subgoal.train(
+        "ddqn-her", "Empty-5x5", episodes=75, seed=0, out=tmp_path / "api", protocol={"checkpoint_every": 25}, **SMALL
+    )
+    assert metrics_without_wall(run.path) == metrics_without_wall(cli)
+    assert run.test["success_rate"] == json.loads((cli / "test.json").read_text())["success_rate"]
+    assert list(run.metrics["episode"]) == [25, 50, 75]
+    again = subgoal.load(run.path)
+    assert again.episodes_trained == 75 and again.config.agent.her.relabels == 1
+    direct = again.evaluate(episodes=40, seed=3)
+    assert direct["test_episodes"] == 40 and direct == again.evaluate(episodes=40, seed=3)
+    with pytest.raises(UsageError, match="unknown config key"):
+        subgoal.train("ddqn", "Empty-5x5", episodes=5, out=tmp_path / "bad", **{"agent.q.nope": 1})
+
+
+@pytest.mark.parametrize("algo", ["rcvl", "ddqn-her"])
+def test_run_act_walks_the_agents_own_greedy_episode_in_gymnasium(tmp_path, algo):
+    run = subgoal.train(algo, "FourRooms-5x5", episodes=150, seed=0, out=tmp_path / algo, **SMALL)
+    env = gym.make("subgoal/FourRooms-5x5-v0")
+    world, algorithm = run._trainer.world, run._trainer.algo
+    for episode in range(5):
+        obs, _ = env.reset(seed=episode)
+        start, goal = world.pose_of(obs["state"].tolist()), world.goal_id(obs["goal"].tolist())
+        expected = algorithm.trace(start, goal, np.random.default_rng([0, 0x5EED]))  # Run.reset's stream
+        run.reset()
+        poses, done = [start], False
+        while not done and len(poses) < len(expected.poses):
+            obs, _, terminated, truncated, _ = env.step(run.act(obs))
+            poses.append(world.pose_of(obs["state"].tolist()))
+            done = terminated or truncated
+        assert poses == expected.poses  # the hierarchy's decisions, step by step through the env
+
+
+def test_rcrl_cannot_act_in_an_environment(tmp_path):
+    run = subgoal.train("rcrl", "Empty-5x5", episodes=25, out=tmp_path / "rcrl", **SMALL)
+    obs, _ = gym.make("subgoal/Empty-5x5-v0").reset(seed=0)
+    with pytest.raises(UsageError, match="manual positioning"):
+        run.act(obs)
+
+
+def test_the_example_trains_loads_and_rolls_out(tmp_path):
+    script = Path(__file__).resolve().parent.parent / "examples" / "train_and_roll_out.py"
+    out = subprocess.run(
+        [sys.executable, str(script), "--episodes", "100", "--out", str(tmp_path / "example")],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "final test:" in out.stdout and "rolled out:" in out.stdout
+    assert (tmp_path / "example" / "test.json").is_file()
