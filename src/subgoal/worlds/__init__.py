@@ -6,7 +6,15 @@ from subgoal.worlds.env import GoalDictView, GridEnv
 from subgoal.worlds.layout import Layout
 from subgoal.worlds.limits import WorldTooLarge, check_oracle_fits, check_render_fits, check_run_fits
 from subgoal.worlds.oracle import Oracle
-from subgoal.worlds.registry import WORLDS, is_map_path, make_env, register_all, resolve_layout, world_name
+from subgoal.worlds.registry import (
+    WORLDS,
+    is_map_path,
+    make_env,
+    register_all,
+    register_world,
+    resolve_layout,
+    world_name,
+)
 
 __all__ = [
     "BatchedWorld",
@@ -26,6 +34,7 @@ __all__ = [
     "is_map_path",
     "make_env",
     "register_all",
+    "register_world",
     "resolve_layout",
     "world_name",
 ]

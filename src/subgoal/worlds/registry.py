@@ -18,6 +18,7 @@ from pathlib import Path
 import gymnasium as gym
 
 from subgoal.worlds.layout import Layout, empty_map, four_rooms_map, rooms_map
+from subgoal.worlds.mazes import MAZE_NAME, check_maze, maze_map
 
 NAMESPACE = "subgoal"
 ORIGINAL_PREFIX = "Simple-MiniGrid-"
@@ -66,6 +67,9 @@ def _catalogue() -> dict[str, WorldSpec]:
         specs.append(WorldSpec(f"FourRooms-{n}x{n}", lambda n=n: four_rooms_map(n), note="beyond the thesis"))
     for n in (17, 23):
         specs.append(WorldSpec(f"NineRooms-{n}x{n}", lambda n=n: rooms_map(n, 3), note="beyond the thesis"))
+    note = "generated: any odd size and seed, Maze-WxH-sSEED (perfect) or BraidMaze-WxH-sSEED (no dead ends)"
+    for name in ("Maze-11x11-s0", *(f"{kind}-21x21-s{k}" for kind in ("Maze", "BraidMaze") for k in range(3))):
+        specs.append(WorldSpec(name, lambda name=name: maze_map(name), note=note))
     return {s.name: s for s in specs}
 
 
@@ -74,7 +78,8 @@ WORLDS: dict[str, WorldSpec] = _catalogue()
 
 @cache
 def _layout(name: str) -> Layout:
-    return Layout.from_ascii(WORLDS[name].make_map(), name=name)
+    text = WORLDS[name].make_map() if name in WORLDS else maze_map(name)
+    return Layout.from_ascii(text, name=name)
 
 
 def world_name(name: str) -> str:
@@ -87,6 +92,10 @@ def world_name(name: str) -> str:
     if short.endswith("-v0"):
         short = short[:-3]
     if short in WORLDS and (not name.startswith(ORIGINAL_PREFIX) or WORLDS[short].original):
+        return short
+    maze = MAZE_NAME.fullmatch(short)
+    if maze and not name.startswith(ORIGINAL_PREFIX):
+        check_maze(int(maze["width"]), int(maze["height"]), int(maze["seed"]))
         return short
     close = difflib.get_close_matches(short, list(WORLDS), n=3)
     hint = f"; did you mean {', '.join(close)}?" if close else "; `subgoal envs` lists them"
@@ -103,6 +112,15 @@ def resolve_layout(name: str) -> Layout:
     if is_map_path(name):
         return Layout.from_file(name)
     return _layout(world_name(name))
+
+
+def register_world(name: str) -> str:
+    """Register any world name (a generated maze of any size and seed, say) with Gymnasium; its id."""
+    short = world_name(name)
+    gym_id = f"{NAMESPACE}/{short}-v0"
+    if gym_id not in gym.registry:
+        gym.register(gym_id, entry_point=make_env, kwargs={"world": short})
+    return gym_id
 
 
 def make_env(world: str, **kwargs) -> gym.Env:
