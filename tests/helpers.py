@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import sys
 from pathlib import Path
 
 from subgoal.cli import main
@@ -27,24 +28,30 @@ def metrics_without_wall(run: Path) -> list[dict]:
     return rows
 
 
+def train_argv(out: Path, algo="ddqn-her", env="Empty-5x5", episodes=100, seed=0, extra=()) -> list[str]:
+    """The arguments of ``subgoal train`` with the fast protocol."""
+    argv = ["train", "--algo", algo, "--env", env, "--episodes", str(episodes), "--seed", str(seed)]
+    return [*argv, "--out", str(out), *FAST, *extra]
+
+
+def cli_process(argv: list[str]) -> list[str]:
+    """The same command line in a process of its own."""
+    return [sys.executable, "-m", "subgoal.cli", *argv]
+
+
 def train(tmp_path, name, algo="ddqn-her", env="Empty-5x5", episodes=100, seed=0, extra=()):
     out = tmp_path / name
-    code = main(
-        [
-            "train",
-            "--algo",
-            algo,
-            "--env",
-            env,
-            "--episodes",
-            str(episodes),
-            "--seed",
-            str(seed),
-            "--out",
-            str(out),
-            *FAST,
-            *extra,
-        ]
-    )
-    assert code == 0
+    assert main(train_argv(out, algo, env, episodes, seed, extra)) == 0
     return out
+
+
+def stop_at(trainer, episode: int, monkeypatch) -> None:
+    """Make ``trainer`` raise KeyboardInterrupt as training episode ``episode`` begins (Ctrl-C)."""
+    original = trainer.algo.train_episode
+
+    def interrupted(k):
+        if k == episode:
+            raise KeyboardInterrupt
+        return original(k)
+
+    monkeypatch.setattr(trainer.algo, "train_episode", interrupted)

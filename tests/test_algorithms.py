@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from helpers import metrics_without_wall, train
+from helpers import metrics_without_wall, stop_at, train
 
 from subgoal.cli import main
 from subgoal.experiments.setup import resolve_config
@@ -60,14 +60,7 @@ def test_hierarchy_resume_matches_an_uninterrupted_run(tmp_path, algo, monkeypat
     )
     out = tmp_path / "cut"
     trainer = Trainer.create(cfg, out, quiet=True)
-    original = trainer.algo.train_episode
-
-    def interrupted(episode):
-        if episode == 60:
-            raise KeyboardInterrupt
-        return original(episode)
-
-    monkeypatch.setattr(trainer.algo, "train_episode", interrupted)
+    stop_at(trainer, 60, monkeypatch)
     with pytest.raises(KeyboardInterrupt):
         trainer.train()
     assert not (out / "test.json").exists()

@@ -8,13 +8,12 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import FAST, metrics_without_wall, train
+from helpers import cli_process, metrics_without_wall, train, train_argv
 
 from subgoal.cli import main
 from subgoal.experiments.checkpoint import latest_checkpoint
@@ -23,24 +22,8 @@ from subgoal.experiments.rundir import RunBusyError, RunLock
 EPISODES = 150
 
 
-def train_argv(out: Path, episodes: int = EPISODES, seed: int = 0) -> list[str]:
-    return [
-        sys.executable,
-        "-m",
-        "subgoal.cli",
-        "train",
-        "--algo",
-        "ddqn-her",
-        "--env",
-        "Empty-5x5",
-        "--episodes",
-        str(episodes),
-        "--seed",
-        str(seed),
-        "--out",
-        str(out),
-        *FAST,
-    ]
+def train_process(out: Path, episodes: int = EPISODES, seed: int = 0) -> list[str]:
+    return cli_process(train_argv(out, episodes=episodes, seed=seed))
 
 
 def start(argv: list[str], **kwargs) -> subprocess.Popen:
@@ -85,8 +68,8 @@ def reference(tmp_path_factory):
 def test_sigkill_of_train_and_of_its_resume_at_random_moments(tmp_path, reference, kill_seed):
     delays = np.random.default_rng(kill_seed).uniform(0.5, 4.0, size=2)
     run = tmp_path / "run"
-    resume = [*train_argv(run)[:3], "train", "--resume", str(run)]
-    for argv, delay in ((train_argv(run), delays[0]), (resume, delays[1])):
+    resume = cli_process(["train", "--resume", str(run)])
+    for argv, delay in ((train_process(run), delays[0]), (resume, delays[1])):
         proc = start(argv)
         time.sleep(delay)
         proc.send_signal(signal.SIGKILL)
@@ -96,7 +79,7 @@ def test_sigkill_of_train_and_of_its_resume_at_random_moments(tmp_path, referenc
         return
     code = main(["train", "--resume", str(run), "--quiet"]) if (run / "config.yaml").is_file() else None
     if code is None:  # killed before it wrote its configuration: a fresh start is the recovery
-        assert main([*train_argv(run)[3:], "--overwrite"]) == 0
+        assert main([*train_argv(run, episodes=EPISODES), "--overwrite"]) == 0
     else:
         assert code == 0
     assert results_equal(run, reference)
@@ -104,10 +87,10 @@ def test_sigkill_of_train_and_of_its_resume_at_random_moments(tmp_path, referenc
 
 def test_a_second_writer_is_refused_and_a_dead_writers_lock_is_not(tmp_path, reference, capsys):
     run = tmp_path / "run"
-    first = start(train_argv(run, episodes=3000))
+    first = start(train_process(run, episodes=3000))
     try:
         wait_for(lambda: has_checkpoint(run))
-        for argv in (train_argv(run, seed=1)[3:], ["train", "--resume", str(run)]):
+        for argv in (train_argv(run, episodes=EPISODES, seed=1), ["train", "--resume", str(run)]):
             assert main(argv) == 2
             assert "in use by another process" in capsys.readouterr().err
     finally:
@@ -132,7 +115,7 @@ def study_file(tmp_path: Path, episodes: int) -> Path:
 def test_a_stopped_study_stops_its_workers_at_once(tmp_path, how):
     spec = study_file(tmp_path, episodes=3000)
     out = tmp_path / "study"
-    argv = [sys.executable, "-m", "subgoal.cli", "study", str(spec), "--out", str(out), "--workers", "1"]
+    argv = cli_process(["study", str(spec), "--out", str(out), "--workers", "1"])
     proc = start(argv, start_new_session=True)
     first = out / "trials" / "ddqn-her-Empty-5x5-s0"
     second = out / "trials" / "ddqn-her-Empty-5x5-s1"

@@ -5,12 +5,11 @@ from __future__ import annotations
 import json
 import signal
 import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
-from helpers import FAST, metrics_without_wall, train
+from helpers import FAST, cli_process, metrics_without_wall, train, train_argv
 
 from subgoal.cli import main
 from subgoal.errors import CheckpointError, UsageError
@@ -75,24 +74,9 @@ def test_checkpoint_round_trip_restores_the_agent(tmp_path):
 def test_resume_after_sigkill_matches_an_uninterrupted_run(tmp_path):
     reference = train(tmp_path, "ref", episodes=150)
     out = tmp_path / "killed"
-    cmd = [
-        sys.executable,
-        "-m",
-        "subgoal.cli",
-        "train",
-        "--algo",
-        "ddqn-her",
-        "--env",
-        "Empty-5x5",
-        "--episodes",
-        "150",
-        "--seed",
-        "0",
-        "--out",
-        str(out),
-        *FAST,
-    ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        cli_process(train_argv(out, episodes=150)), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     deadline = time.time() + 120
     while time.time() < deadline:
         ckpt = latest_checkpoint(out / "checkpoints")

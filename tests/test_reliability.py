@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 import torch
-from helpers import FAST, metrics_without_wall, train
+from helpers import FAST, metrics_without_wall, stop_at, train, train_argv
 
 from subgoal.cli import main
 from subgoal.errors import CheckpointError, TrainingDiverged, UsageError
@@ -34,8 +34,7 @@ FAST_SETS = [item for item in FAST if "=" in item]
 
 
 def fast_train(out, *extra, algo="ddqn-her", episodes=50):
-    argv = ["train", "--algo", algo, "--env", "Empty-5x5", "--episodes", str(episodes), "--out", str(out)]
-    return [*argv, *FAST, *extra]
+    return train_argv(out, algo=algo, episodes=episodes, extra=extra)
 
 
 # 1 ---------------------------------------------------------------------------------------------
@@ -62,14 +61,7 @@ def test_a_run_keeps_its_own_map_and_resumes_from_any_directory(tmp_path, monkey
     monkeypatch.chdir(tmp_path)
     cfg = resolve_config("ddqn-her", env="maps/room.txt", overrides=parse_set([*FAST_SETS, "protocol.episodes=75"]))
     trainer = Trainer.create(cfg, tmp_path / "run", quiet=True)
-    original = trainer.algo.train_episode
-
-    def stop_at_60(episode):
-        if episode == 60:
-            raise KeyboardInterrupt
-        return original(episode)
-
-    monkeypatch.setattr(trainer.algo, "train_episode", stop_at_60)
+    stop_at(trainer, 60, monkeypatch)
     with pytest.raises(KeyboardInterrupt):
         trainer.train()
     sha = trainer.world.layout.sha256()
