@@ -44,7 +44,8 @@ def test_a_run_with_the_update_process_is_the_same_run(tmp_path):
     ta, tb = (json.loads((r / "test.json").read_text()) for r in (alone, beside))
     assert {k: v for k, v in ta.items() if "wall" not in k} == {k: v for k, v in tb.items() if "wall" not in k}
     cfg = resolve_config("rcvl", env="FourRooms-5x5")
-    (_, sa), (_, sb) = (load_checkpoint(latest_checkpoint(r / "checkpoints"), identity(cfg)) for r in (alone, beside))
+    expected = identity(cfg, make_world(cfg))
+    (_, sa), (_, sb) = (load_checkpoint(latest_checkpoint(r / "checkpoints"), expected) for r in (alone, beside))
     la, lb = dict(_leaves(sa["algorithm"])), dict(_leaves(sb["algorithm"]))
     assert la.keys() == lb.keys() and any("low/optimizer/state" in k for k in la)
     assert [k for k in la if not _same(la[k], lb[k])] == []
