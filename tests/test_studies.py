@@ -246,3 +246,15 @@ def test_a_report_names_its_directory_when_it_is_not_the_study_name(tmp_path):
         write_study(tmp_path / folder, TINY)
     assert study_report(tmp_path / "tiny").startswith("## Study `tiny`\n")
     assert study_report(tmp_path / "tiny-session-1").startswith("## Study `tiny` (in `tiny-session-1`)\n")
+
+
+def test_three_seeds_are_shown_as_their_range_not_as_an_interval():
+    from subgoal.experiments.report import _cell
+    from subgoal.experiments.study_report import _fmt
+
+    three = [0.344, 0.622, 0.463]
+    assert _cell(three, np.random.default_rng(0)) == "0.476 (3 seeds: 0.344–0.622)"
+    est = interval_estimates({"a": np.array(three)})["a"]
+    assert _fmt(est, values=three) == "0.476 (3 seeds: 0.344–0.622)"
+    five = [0.96, 0.97, 0.98, 0.99, 1.0]
+    assert "[" in _cell(five, np.random.default_rng(0)) and "seeds" not in _cell(five, np.random.default_rng(0))

@@ -149,7 +149,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
         print(text)
         return 0
     text = table(args.runs, args.test_file)
-    print(f"Mean over seeds with a 95% percentile-bootstrap interval of the mean; machine: {machine()}.\n")
+    print(
+        "Mean over seeds with a 95% percentile-bootstrap interval of the mean (with 2-4 seeds, the range of the "
+        f"seeds instead); machine: {machine()}.\n"
+    )
     print(text)
     return 0
 

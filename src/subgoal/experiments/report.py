@@ -31,11 +31,16 @@ def bootstrap_ci(values, rng: np.random.Generator, n_boot: int = 10_000, level: 
 
 
 def _cell(values, rng, digits: int = 3) -> str:
+    """A mean with its 95% interval; with 2-4 seeds the honest statement instead, the range."""
     mean, lo, hi = bootstrap_ci(values, rng)
     if np.isnan(mean):
         return "–"
     if lo == hi:
         return f"{mean:.{digits}f}"
+    finite = np.asarray(values, dtype=float)
+    finite = finite[~np.isnan(finite)]
+    if len(finite) < 5:
+        return f"{mean:.{digits}f} ({len(finite)} seeds: {finite.min():.{digits}f}–{finite.max():.{digits}f})"
     return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 

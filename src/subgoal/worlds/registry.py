@@ -63,7 +63,7 @@ def _catalogue() -> dict[str, WorldSpec]:
         specs.append(
             WorldSpec(f"FourRooms-{nominal}x{nominal}", lambda r=real: four_rooms_map(r), original=True, note=note)
         )
-    for n in (31, 51):
+    for n in (31, 51, 101):
         specs.append(WorldSpec(f"FourRooms-{n}x{n}", lambda n=n: four_rooms_map(n), note="beyond the thesis"))
     for n in (17, 23):
         specs.append(WorldSpec(f"NineRooms-{n}x{n}", lambda n=n: rooms_map(n, 3), note="beyond the thesis"))
