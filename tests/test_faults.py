@@ -131,3 +131,27 @@ def test_a_stopped_study_stops_its_workers_at_once(tmp_path, how):
     episode = int(latest_checkpoint(first / "checkpoints").name[3:])
     time.sleep(0.5)
     assert int(latest_checkpoint(first / "checkpoints").name[3:]) == episode, "an orphaned worker trains on"
+
+
+@pytest.fixture(scope="module")
+def reference_study(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("study-ref")
+    assert main(["study", str(study_file(folder, episodes=EPISODES)), "--out", str(folder / "study")]) == 0
+    return folder / "study"
+
+
+@pytest.mark.parametrize("kill_seed", [0, 1])
+def test_a_study_killed_at_a_random_moment_reruns_to_the_same_results(tmp_path, reference_study, kill_seed):
+    spec = study_file(tmp_path, episodes=EPISODES)
+    out = tmp_path / "study"
+    proc = start(cli_process(["study", str(spec), "--out", str(out), "--workers", "1"]))
+    time.sleep(np.random.default_rng(kill_seed).uniform(2.0, 12.0))
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    trials = sorted(p.name for p in (reference_study / "trials").iterdir())
+    for name in trials:
+        if (out / "trials" / name).is_dir():
+            wait_for(lambda name=name: lock_is_free(out / "trials" / name), timeout=15)
+    assert main(["study", str(spec), "--out", str(out), "--workers", "1"]) == 0
+    for name in trials:
+        assert results_equal(out / "trials" / name, reference_study / "trials" / name), name
