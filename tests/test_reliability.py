@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import time
 
 import numpy as np
@@ -51,6 +52,20 @@ def test_overwrite_replaces_only_a_marked_run_and_only_its_files(tmp_path, capsy
     assert main(fast_train(run, "--overwrite", algo="ddqn", episodes=25)) == 0
     assert (run / "notes.txt").read_text() == "mine"
     assert json.loads((run / "test.json").read_text())["algo"] == "ddqn"
+
+    # a run killed after its marker and before its configuration never began: it is simply started
+    for path in run.iterdir():
+        if path.name not in ("subgoal-run.json", "notes.txt"):
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
+    assert main(fast_train(run, episodes=25)) == 0 and (run / "notes.txt").read_text() == "mine"
+
+    # replacing a run on one map by a run on another: the new run has the new map, not the old copy
+    for name, text in (("a.txt", ".....\n.....\n"), ("b.txt", "......\n......\n")):
+        (tmp_path / name).write_text(text)
+    maps = tmp_path / "maps"
+    assert main(train_argv(maps, env=str(tmp_path / "a.txt"), episodes=25)) == 0
+    assert main(train_argv(maps, env=str(tmp_path / "b.txt"), episodes=25, extra=["--overwrite"])) == 0
+    assert (maps / "map.txt").read_text() == (tmp_path / "b.txt").read_text()
 
 
 # 4 ---------------------------------------------------------------------------------------------

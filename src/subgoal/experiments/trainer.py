@@ -29,7 +29,16 @@ from subgoal.experiments.config import TrainConfig, save_yaml
 from subgoal.experiments.evaluation import EVAL_STREAM, TEST_STREAM, evaluate
 from subgoal.experiments.files import atomic_write_json, atomic_write_text, read_json, read_metric_rows, read_text
 from subgoal.experiments.report import machine
-from subgoal.experiments.rundir import MARKER, RunLock, check_out_path, clear_run, is_empty, is_marked_run, write_marker
+from subgoal.experiments.rundir import (
+    MARKER,
+    RunLock,
+    check_out_path,
+    clear_run,
+    is_empty,
+    is_marked_run,
+    is_run_dir,
+    write_marker,
+)
 from subgoal.worlds import Oracle, World, check_run_fits, is_map_path, resolve_layout
 from subgoal.worlds.layout import Layout
 
@@ -110,7 +119,7 @@ class Trainer:
         quiet: No progress bar (logs and CI).
     """
 
-    def __init__(self, cfg: TrainConfig, out: Path, quiet: bool = False):
+    def __init__(self, cfg: TrainConfig, out: Path, quiet: bool = False, layout: Layout | None = None):
         cfg.validate()
         self.cfg = cfg
         self.out = Path(out)
@@ -118,7 +127,7 @@ class Trainer:
         self._lock: RunLock | None = None
         torch.set_num_threads(cfg.protocol.torch_threads)
         threadpool_limits(cfg.protocol.torch_threads, user_api="blas")  # OpenBLAS would take every core
-        layout = run_layout(cfg, self.out)
+        layout = layout or run_layout(cfg, self.out)
         check_run_fits(layout, cfg.algo)
         self.world = World(layout, cfg.agent.goal_mode, cfg.protocol.max_episode_steps)
         self.oracle = Oracle(self.world)
@@ -136,7 +145,8 @@ class Trainer:
         the run wrote: anything else in the folder stays)."""
         out = Path(out)
         check_out_path(out)
-        trainer = cls(cfg, out, quiet)  # validates before anything is written or deleted
+        # the world named now, not a copy a run being replaced left in ``out``
+        trainer = cls(cfg, out, quiet, layout=resolve_layout(cfg.env))  # validates before anything is written
         try:
             out.mkdir(parents=True, exist_ok=True)
             trainer._lock = RunLock(out)  # a second writer is refused from here on
@@ -146,7 +156,7 @@ class Trainer:
                         f"{str(out)!r} holds files and is not a run that subgoal wrote (no {MARKER}); "
                         "nothing was changed: choose another --out"
                     )
-                if not overwrite:
+                if is_run_dir(out) and not overwrite:  # a run stopped before its config.yaml never began
                     raise UsageError(f"{str(out)!r} already holds a run; use --resume to continue it or --overwrite")
                 clear_run(out)
             write_marker(out)
