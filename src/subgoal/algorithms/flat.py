@@ -15,10 +15,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from subgoal.algorithms.base import SUCCESS, TIMEOUT, Algorithm, EpisodeStats, TestResults, Trace
+from subgoal.algorithms.options import check_choices
 from subgoal.learners.ddqn import DDQNConfig, GoalDDQN
 from subgoal.learners.her import HERConfig, future_relabel
 from subgoal.learners.schedules import EpsilonConfig
-from subgoal.worlds.core import N_ACTIONS, World
+from subgoal.worlds.core import N_ACTIONS, GoalMode, World
 
 
 @dataclass
@@ -36,12 +37,13 @@ class FlatConfig:
     q: DDQNConfig = field(default_factory=DDQNConfig)
     epsilon: EpsilonConfig = field(default_factory=EpsilonConfig)
     her: HERConfig = field(default_factory=HERConfig)
-    goal_mode: str = "pose"
+    goal_mode: GoalMode = "pose"
 
     def validate(self) -> None:
         self.q.validate("q.")
         self.epsilon.validate()
         self.her.validate()
+        check_choices(self)
 
 
 class FlatDDQN(Algorithm):

@@ -28,24 +28,27 @@ from __future__ import annotations
 
 from abc import abstractmethod
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
 from subgoal.algorithms.base import PROPOSALS, STUCK, SUCCESS, TIMEOUT, Algorithm, EpisodeStats, TestResults, Trace
-from subgoal.hierarchy.low_run import HORIZON_UNITS, HorizonUnit, LowLog, run_low
+from subgoal.algorithms.options import DecisionMode, check_choices, option
+from subgoal.hierarchy.low_run import HorizonUnit, LowLog, run_low
 from subgoal.hierarchy.reachability import ReachabilityIndex
-from subgoal.hierarchy.relabel import MC_VARIANTS, mc_tuples
+from subgoal.hierarchy.relabel import MCVariant, mc_tuples
 from subgoal.learners.ddqn import DDQNConfig, GoalDDQN, UpdateStats
 from subgoal.learners.her import HERConfig, future_relabel
 from subgoal.learners.sac import GoalSAC, SACConfig
 from subgoal.learners.schedules import EpsilonConfig
-from subgoal.worlds.core import N_DIRS, World
+from subgoal.worlds.core import N_DIRS, GoalMode, World
 
-SHORTCUTS = ("never", "test", "always")  # when a decision option acts: never, in greedy episodes, always
+HighReward = Literal["runs", "steps"]
+SubgoalMatch = Literal["pose", "cell"]
 
 
-def acts_now(mode: str, train: bool) -> bool:
-    """Whether an option set to one of ``SHORTCUTS`` acts in a training (or else greedy) episode."""
+def acts_now(mode: DecisionMode, train: bool) -> bool:
+    """Whether a ``DecisionMode`` option acts in a training (or else greedy) episode."""
     return mode == "always" or (mode == "test" and not train)
 
 
@@ -89,13 +92,13 @@ class HierarchyConfig:
     low_horizon: int = 4
     low_horizon_unit: HorizonUnit = "forward"
     high_horizon: int = 15
-    mc_variant: str = "thesis"
-    high_reward: str = "runs"
-    subgoal_match: str = "pose"
+    mc_variant: MCVariant = "thesis"
+    high_reward: HighReward = "runs"
+    subgoal_match: SubgoalMatch = "pose"
     low_learning: bool = True
-    goal_mode: str = "pose"
-    shortcut: str = "never"
-    retry_stuck: bool = False
+    goal_mode: GoalMode = "pose"
+    shortcut: DecisionMode = option("never", test_time=True, legacy="never")
+    retry_stuck: bool = option(False, test_time=True, legacy=False)
 
     def validate(self) -> None:
         self.low.validate("low.")
@@ -106,16 +109,7 @@ class HierarchyConfig:
             raise ValueError(
                 f"low_horizon and high_horizon must be positive, got {self.low_horizon}, {self.high_horizon}"
             )
-        if self.low_horizon_unit not in HORIZON_UNITS:
-            raise ValueError(f"low_horizon_unit must be one of {', '.join(HORIZON_UNITS)}")
-        if self.subgoal_match not in ("pose", "cell"):
-            raise ValueError(f"subgoal_match must be 'pose' or 'cell', got {self.subgoal_match!r}")
-        if self.high_reward not in ("runs", "steps"):
-            raise ValueError(f"high_reward must be 'runs' or 'steps', got {self.high_reward!r}")
-        if self.mc_variant not in MC_VARIANTS:
-            raise ValueError(f"mc_variant must be one of {', '.join(MC_VARIANTS)}, got {self.mc_variant!r}")
-        if self.shortcut not in SHORTCUTS:
-            raise ValueError(f"shortcut must be one of {', '.join(SHORTCUTS)}, got {self.shortcut!r}")
+        check_choices(self)
 
 
 @dataclass

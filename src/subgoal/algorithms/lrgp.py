@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from subgoal.algorithms.actor_proposals import ActorProposals
 from subgoal.algorithms.goal_stack import HierarchyConfig
+from subgoal.worlds.core import GoalMode
 
 
 @dataclass
@@ -24,7 +25,7 @@ class LRGPConfig(HierarchyConfig):
         require_allowed: Unvisited proposals are illegal (with the epsilon override), as the original.
     """
 
-    goal_mode: str = "position"
+    goal_mode: GoalMode = "position"
     require_allowed: bool = True
 
 

@@ -19,7 +19,8 @@ from typing import Literal
 
 import numpy as np
 
-from subgoal.algorithms.goal_stack import SHORTCUTS, EpisodeRecord, GoalStackHierarchy, HierarchyConfig, acts_now
+from subgoal.algorithms.goal_stack import EpisodeRecord, GoalStackHierarchy, HierarchyConfig, SubgoalMatch, acts_now
+from subgoal.algorithms.options import DecisionMode, option
 from subgoal.hierarchy.low_run import LowLog, run_low
 from subgoal.hierarchy.vicinity import VicinityMemory
 from subgoal.learners.sac import SACConfig
@@ -92,17 +93,17 @@ class RCVLConfig(HierarchyConfig):
     """
 
     high: SACConfig = field(default_factory=lambda: SACConfig(policy_every=5))
-    subgoal_match: str = "cell"
-    shortcut: str = "test"
-    retry_stuck: bool = True
+    subgoal_match: SubgoalMatch = "cell"
+    shortcut: DecisionMode = option("test", test_time=True, legacy="never")
+    retry_stuck: bool = option(True, test_time=True, legacy=False)
 
     radius: int = 1
     symmetric: bool = False
     candidate_q: CandidateQ = "min"
     exclude_current_cell: bool = True
-    exclude_stack: bool = True
-    step_tiebreak: str = "test"
-    step_tiebreak_margin: float = 1.0
+    exclude_stack: bool = option(True, test_time=True, legacy=False)
+    step_tiebreak: DecisionMode = option("test", test_time=True, legacy="never")
+    step_tiebreak_margin: float = option(1.0, test_time=True)
     value_estimation: bool = False
     preliminary: PreliminaryConfig = field(default_factory=PreliminaryConfig)
 
@@ -111,8 +112,6 @@ class RCVLConfig(HierarchyConfig):
         self.preliminary.validate()
         if self.radius <= 0:
             raise ValueError(f"radius must be positive, got {self.radius}")
-        if self.step_tiebreak not in SHORTCUTS:
-            raise ValueError(f"step_tiebreak must be one of {', '.join(SHORTCUTS)}, got {self.step_tiebreak!r}")
         if self.step_tiebreak_margin < 0:
             raise ValueError(f"step_tiebreak_margin must be >= 0, got {self.step_tiebreak_margin}")
         if self.step_tiebreak != "never" and self.low.gamma == 0:

@@ -85,24 +85,22 @@ def print_result(result: dict) -> None:
             print(f"{key:<{width}}  {text}")
 
 
-# Agent options that change only how a trained agent decides, so a checkpoint can be tested with them.
-TEST_TIME_OPTIONS = ("shortcut", "retry_stuck", "exclude_stack", "step_tiebreak", "step_tiebreak_margin")
-
-
 def _cmd_eval(args: argparse.Namespace) -> int:
+    from subgoal.algorithms.options import test_time_options
     from subgoal.errors import UsageError
     from subgoal.experiments.config import apply, parse_set
     from subgoal.experiments.files import atomic_write_json
     from subgoal.experiments.trainer import Trainer
 
     options = parse_set(args.set or [])
-    agent = options.get("agent", {})
-    if set(options) - {"agent"} or not isinstance(agent, dict) or set(agent) - set(TEST_TIME_OPTIONS):
-        allowed = ", ".join(f"agent.{k}" for k in TEST_TIME_OPTIONS)
-        raise UsageError(f"eval --set takes only the test-time options {allowed}")
     if args.episodes <= 0:
         raise UsageError(f"--episodes must be positive, got {args.episodes}")
     trainer = Trainer.load(args.run, quiet=True)
+    agent = options.get("agent", {})
+    allowed = test_time_options(trainer.cfg.agent)
+    if set(options) - {"agent"} or not isinstance(agent, dict) or set(agent) - set(allowed):
+        names = ", ".join(f"agent.{k}" for k in allowed) or "none"
+        raise UsageError(f"eval --set takes only the test-time options of {trainer.cfg.algo}: {names}")
     if trainer.episode == 0:
         print(f"subgoal eval: error: {args.run} has no checkpoint yet", file=sys.stderr)
         return 2
@@ -293,7 +291,7 @@ def add_experiment_commands(sub) -> None:
         "--set",
         action="append",
         metavar="KEY=VALUE",
-        help=f"test with a changed decision option, agent.{{{','.join(TEST_TIME_OPTIONS)}}}; the run is untouched",
+        help="test with a changed test-time decision option (e.g. agent.shortcut=never); the run is untouched",
     )
     p.add_argument("--out", type=Path, help="also write the test result (JSON) here")
     p.set_defaults(func=_cmd_eval)

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from subgoal.algorithms import algorithm_entry
+from subgoal.algorithms.options import legacy_values
 from subgoal.errors import UsageError
 from subgoal.experiments.config import TrainConfig, apply, dotted_to_nested, load_yaml
 from subgoal.worlds import is_map_path, world_name
@@ -51,16 +52,6 @@ def resolve_config(
     return cfg
 
 
-# Agent keys added after runs had been saved without them, with the value that reproduces those runs: a saved
-# config that lacks one ran before it existed, so it gets this value, not today's default.
-LEGACY_AGENT_VALUES: dict[str, Any] = {
-    "shortcut": "never",
-    "retry_stuck": False,
-    "exclude_stack": False,
-    "step_tiebreak": "never",
-}
-
-
 def load_run_config(run_dir: Path) -> TrainConfig:
     path = Path(run_dir) / "config.yaml"
     if not path.is_file():
@@ -72,7 +63,8 @@ def load_run_config(run_dir: Path) -> TrainConfig:
     entry = algorithm_entry(algo)
     cfg = TrainConfig(algo=algo, agent=entry.default_config())
     saved_agent = data.get("agent") if isinstance(data.get("agent"), dict) else {}
-    legacy = {k: v for k, v in LEGACY_AGENT_VALUES.items() if k not in saved_agent and hasattr(cfg.agent, k)}
+    # a key the saved config lacks was added after the run: it ran with the option's legacy value, not today's default
+    legacy = {k: v for k, v in legacy_values(cfg.agent).items() if k not in saved_agent}
     apply(cfg, {"agent": legacy})
     apply(cfg, data)
     cfg.validate()

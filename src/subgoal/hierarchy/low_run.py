@@ -11,7 +11,6 @@ from subgoal.learners.ddqn import GoalDDQN
 from subgoal.worlds.core import FORWARD, N_ACTIONS, World
 
 HorizonUnit = Literal["forward", "steps"]
-HORIZON_UNITS: tuple[str, ...] = ("forward", "steps")
 
 
 @dataclass

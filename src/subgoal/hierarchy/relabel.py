@@ -14,10 +14,12 @@ s_b. Which subgoals count:
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import Literal, get_args
 
 import numpy as np
 
-MC_VARIANTS = ("thesis", "original")
+MCVariant = Literal["thesis", "original"]
+MC_VARIANTS: tuple[str, ...] = get_args(MCVariant)
 
 
 @lru_cache(maxsize=64)
