@@ -37,7 +37,7 @@ from subgoal.algorithms.options import DecisionMode, check_choices, option
 from subgoal.hierarchy.low_run import HorizonUnit, LowLog, run_low
 from subgoal.hierarchy.reachability import ReachabilityIndex
 from subgoal.hierarchy.relabel import MCVariant, mc_tuples
-from subgoal.learners.ddqn import DDQNConfig, GoalDDQN, UpdateStats
+from subgoal.learners.ddqn import DDQNConfig, GoalDDQN, no_update
 from subgoal.learners.her import HERConfig, future_relabel
 from subgoal.learners.sac import GoalSAC, SACConfig
 from subgoal.learners.schedules import EpsilonConfig
@@ -355,7 +355,7 @@ class GoalStackHierarchy(Algorithm):
         record = self.run_episode(start, goal, self.cfg.epsilon(episode), train=True)
         self.end_of_episode(record)
         # l. 38; the low level's steps run beside the high level's when they have a process of their own
-        low_steps = self.low.update_async() if self.cfg.low_learning else UpdateStats
+        low_steps = self.low.update_async() if self.cfg.low_learning else no_update
         high_loss = self.high.update()
         low = low_steps()
         return EpisodeStats(

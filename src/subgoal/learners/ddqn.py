@@ -7,6 +7,8 @@ level of every hierarchy feed it transitions of pose and goal ids and call
 
 from __future__ import annotations
 
+import copy
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -68,6 +70,11 @@ class UpdateStats:
     loss: float = float("nan")
     q_mean: float = float("nan")
     extra: dict = field(default_factory=dict)
+
+
+def no_update() -> UpdateStats:
+    """The stats of an update with nothing to do (an empty buffer, no steps asked for)."""
+    return UpdateStats()
 
 
 class DDQNSteps:
@@ -223,7 +230,7 @@ class GoalDDQN:
         update process while the caller does other work. Act only after the returned call."""
         n_steps = self.cfg.updates_per_episode if n_steps is None else n_steps
         if len(self.buffer) == 0 or n_steps == 0:
-            return UpdateStats
+            return no_update
         batches = [self.buffer.sample(self.rng, self.cfg.batch_size) for _ in range(n_steps)]
         pending = self._runner.submit(batches)
 
@@ -238,7 +245,12 @@ class GoalDDQN:
     def run_updates_in_process(self, threads: int) -> None:
         """From now on the gradient steps run in a child process on the same (shared) weights."""
         if isinstance(self._runner, DDQNSteps):
-            self._runner = UpdateProcess(self.steps, threads)
+            self.q.share_memory()  # in place: the parent acts with what the child writes
+            self.q_target.share_memory()
+            # The encoder goes as a copy: sharing moves a tensor's storage, and numpy views of the
+            # old storage (the acting tables) would be left pointing at freed memory.
+            make_steps = functools.partial(DDQNSteps, self.q, self.q_target, copy.deepcopy(self.encoder), self.cfg)
+            self._runner = UpdateProcess(make_steps, self.steps.optimizer_state(), threads)
 
     def close(self) -> None:
         """Stop the update process, if any; the learner goes on updating in this process."""

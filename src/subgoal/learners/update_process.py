@@ -14,45 +14,48 @@ or without the child (tests/test_update_process.py compares every weight).
 from __future__ import annotations
 
 import contextlib
-import copy
 import signal
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import torch
 import torch.multiprocessing as mp
 
 from subgoal.errors import UpdateProcessError
 
-if TYPE_CHECKING:
-    from subgoal.learners.ddqn import DDQNSteps, UpdateStats
+
+class Steps(Protocol):
+    """What a learner's gradient steps offer, in this process or in the child."""
+
+    def run(self, batches: list) -> Any: ...
+
+    def optimizer_state(self) -> dict: ...
+
+    def load_optimizer_state(self, state: dict) -> None: ...
 
 
 class UpdateProcess:
-    """Runs ``steps.run(batches)`` in a child process; the same runner interface as ``DDQNSteps``.
+    """Runs a learner's ``Steps`` in a child process: ``submit(batches)`` there, the result when asked.
 
     Args:
-        steps: The steps to move; their networks are moved to shared memory (in place) and their
-            optimiser's state is handed to the child, which owns it from now on.
+        make_steps: A picklable call that builds the steps in the child, on networks the caller has
+            put in shared memory (the parent acts with what the child writes).
+        optimizer_state: The optimiser's state so far; the child owns it from now on.
         threads: Torch threads of the child.
     """
 
-    def __init__(self, steps: DDQNSteps, threads: int):
-        steps.q.share_memory()  # the parent acts with what the child writes: no copies either way
-        steps.q_target.share_memory()
+    def __init__(self, make_steps: Callable[[], Steps], optimizer_state: dict, threads: int):
         context = mp.get_context("spawn")  # a clean interpreter: no forked torch or OpenMP state
         self._conn, child_end = context.Pipe()
         self._process = context.Process(
             target=_serve,
-            # The encoder goes as a copy: sharing moves a tensor's storage, and numpy views of the
-            # old storage (the learners' acting tables) would be left pointing at freed memory.
-            args=(child_end, steps.q, steps.q_target, copy.deepcopy(steps.encoder), steps.cfg, threads),
+            args=(child_end, make_steps, threads),
             daemon=True,  # never outlives the run
             name="subgoal-update-process",
         )
         self._process.start()
         child_end.close()
-        self.load_optimizer_state(steps.optimizer.state_dict())
+        self.load_optimizer_state(optimizer_state)
 
     def _call(self, *message):
         self._send(message)
@@ -77,7 +80,7 @@ class UpdateProcess:
         self._process.join(timeout=1)
         return f"the update process stopped (exit code {self._process.exitcode})"
 
-    def submit(self, batches) -> Callable[[], UpdateStats]:
+    def submit(self, batches) -> Callable[[], Any]:
         self._send(("run", batches))
         return self._receive
 
@@ -97,14 +100,12 @@ class UpdateProcess:
         self._conn.close()
 
 
-def _serve(conn, q, q_target, encoder, cfg, threads: int) -> None:
+def _serve(conn, make_steps: Callable[[], Steps], threads: int) -> None:
     """The child: answer the parent's requests until it says stop or goes away."""
-    from subgoal.learners.ddqn import DDQNSteps
-
     # Ctrl-C is for the parent to handle; the child ends when the parent stops it or goes away
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     torch.set_num_threads(threads)
-    steps = DDQNSteps(q, q_target, encoder, cfg)
+    steps = make_steps()
     handlers = {
         "run": steps.run,
         "get_optimizer": steps.optimizer_state,
