@@ -83,13 +83,13 @@ class RCVLConfig(HierarchyConfig):
         value_estimation: §4.5.4's variant: a tuple's target is Q(s, a, g) where the critic
             rates the detour above V(s, g), else the Monte-Carlo return.
         preliminary: Algorithm 7.
-        subgoal_match: ``"cell"`` by default, by measurement: a subgoal counts as reached on its
-            cell, whatever the direction (3,000 episodes, 2 seeds: test success 0.575 vs 0.503,
-            steps / optimal 1.174 vs 1.339 with exact poses; docs/results.md). ``--preset thesis``
+        subgoal_match: ``"cell"`` by default, by measurement (docs/fidelity.md row 16c): a
+            subgoal counts as reached on its cell, whatever the direction. ``--preset thesis``
             and ``--preset original`` keep exact poses.
         high: As Table A.4, but the actor and value networks take one gradient step per
             episode instead of five (``policy_every=5``): RCVL consults the actor only for an
-            empty vicinity, and those steps were 60% of the training time (docs/fidelity.md).
+            empty vicinity, and those steps were most of the training time (docs/fidelity.md
+            row 15). ``--preset thesis`` and ``--preset original`` step them with every critic step.
     """
 
     high: SACConfig = field(default_factory=lambda: SACConfig(policy_every=5))

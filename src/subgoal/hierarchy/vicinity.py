@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from subgoal.worlds.core import World
+from subgoal.worlds.core import N_DIRS, World
 
 
 class VicinityMemory:
@@ -43,7 +43,7 @@ class VicinityMemory:
             later.append(poses[j:])
             earlier.append(poses[:-j])
         later, earlier = np.concatenate(later), np.concatenate(earlier)
-        later_cell, earlier_cell = later // 4, earlier // 4
+        later_cell, earlier_cell = later // N_DIRS, earlier // N_DIRS
         keep = later_cell != earlier_cell
         self.members[later_cell[keep], earlier[keep]] = True
         if symmetric:
