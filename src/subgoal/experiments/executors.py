@@ -104,7 +104,9 @@ def _run_local(jobs, workers, address, on_result) -> list[dict]:
         raise UsageError("--address is for the ray backend")
     results = []
     context = multiprocessing.get_context("spawn")
-    previous = signal.signal(signal.SIGTERM, _stop)
+    # Both stop the study, even where SIGINT came in ignored (a command started in the background
+    # of a script), which would leave Ctrl-C without effect.
+    previous = {sig: signal.signal(sig, _stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     pool = context.Pool(min(workers, len(jobs)), initializer=_worker_start, initargs=(os.getpid(),), maxtasksperchild=1)
     try:
         for record in pool.imap_unordered(_run_job, jobs):
@@ -116,7 +118,8 @@ def _run_local(jobs, workers, address, on_result) -> list[dict]:
         raise
     finally:
         pool.join()
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return results
 
 
