@@ -35,6 +35,14 @@ def world(name: str, goal_mode: str = "pose") -> World:
         ("FourRooms-51x51", 2504),
         ("NineRooms-17x17", 237),
         ("NineRooms-23x23", 453),
+        ("FourRooms-101x101", 10004),
+        ("Maze-11x11-s0", 71),  # a perfect maze: 36 rooms and the 35 passages of a tree
+        ("Maze-21x21-s0", 241),
+        ("Maze-21x21-s1", 241),
+        ("Maze-21x21-s2", 241),
+        ("BraidMaze-21x21-s0", 253),  # the same 121 rooms, dead ends opened
+        ("BraidMaze-21x21-s1", 253),
+        ("BraidMaze-21x21-s2", 254),
     ],
 )
 def test_free_cells_of_every_world(name, cells):
@@ -42,7 +50,7 @@ def test_free_cells_of_every_world(name, cells):
 
 
 def test_every_registered_world_is_in_the_cell_table():
-    assert len(WORLDS) == 14
+    assert len(WORLDS) == 22
 
 
 def test_four_rooms_15_walls_and_doors():
