@@ -76,12 +76,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--algo", default="rcvl", choices=["rcvl", "lrgp", "rcrl"])
     parser.add_argument("--env", default="FourRooms-15x15")
+    parser.add_argument("--preset", default="default")
     parser.add_argument("--episodes", type=int, default=400)
     parser.add_argument("--warmup", type=int, default=300)
     parser.add_argument("--ops", action="store_true", help="also profile the updates op by op, and in two threads")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    cfg = resolve_config(args.algo, env=args.env)
+    cfg = resolve_config(args.algo, preset=args.preset, env=args.env)
     algo = build_algorithm(args.algo, make_world(cfg), cfg.agent, 0)
     for ep in range(args.warmup):
         algo.train_episode(ep)
@@ -99,7 +100,7 @@ def main() -> None:
     total = time.perf_counter() - tic
     per = 1000 * total / args.episodes
     print(
-        f"{args.algo} on {args.env}: {args.episodes} episodes after {args.warmup} of warm-up, "
+        f"{args.algo} --preset {args.preset} on {args.env}: {args.episodes} episodes after {args.warmup} of warm-up, "
         f"{steps / args.episodes:.1f} env steps per episode, 1 torch thread"
     )
     print(

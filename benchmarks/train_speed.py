@@ -6,7 +6,8 @@ floating-point limit, in one run.
 Prints: the float32 rate of a large matrix product (the limit), the time of one
 gradient step (batch 256) with its FLOP count and ratio to that limit, for 1
 and 2 torch threads; then episodes/s and gradient steps/s of real DDQN+HER
-training, and where an episode's time goes.
+training, and where an episode's time goes. The last line, ``limit ratio: R``, is R = one
+gradient step / the floating-point limit, both measured here with one torch thread.
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ def main() -> None:
     world = make_world(cfg)
 
     print(f"network {hidden}, encoding {cfg.agent.q.encoding}, batch {cfg.agent.q.batch_size}")
+    ratios = {}
     for threads in (1, 2):
         torch.set_num_threads(threads)
         algo = build_algorithm("ddqn-her", world, cfg.agent, 0)
@@ -72,6 +74,7 @@ def main() -> None:
         step = time_gradient_steps(algo.q)
         flops = step_flops(algo.q)
         floor = flops / (limit * 1e9)
+        ratios[threads] = step / floor
         print(
             f"threads {threads}: matmul {limit:6.1f} GFLOP/s | gradient step {step * 1e3:6.3f} ms "
             f"({flops / 1e6:.0f} MFLOP, limit {floor * 1e3:.3f} ms, ratio {step / floor:.2f})"
@@ -102,6 +105,7 @@ def main() -> None:
         f"time in gradient steps {100 * update_time / total:.0f}%, acting and relabelling "
         f"{100 * (1 - update_time / total):.0f}%"
     )
+    print(f"limit ratio: {ratios[1]:.2f}")
 
 
 if __name__ == "__main__":

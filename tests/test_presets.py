@@ -36,6 +36,7 @@ DDQN_THESIS = {  # T Table A.3
     "buffer_size": 500_000,  # T Table A.3
     "batch_size": 256,  # T Table A.2
     "updates_per_episode": 5,  # T silent ("every n episodes: update networks"); OC n_updates 5
+    "device": "cpu",  # ours: where the maths runs, not what it is
 }
 DDQN_ORIGINAL = {**DDQN_THESIS, "hidden": [256, 256]}  # OC §2.0: the callers pass (256, 256)
 
@@ -51,6 +52,7 @@ SAC_THESIS = {  # T Table A.4
     "batch_size": 256,  # T Table A.2
     "updates_per_episode": 5,  # T silent (Alg. 4 l. 38); OC high.update(n_updates = 5)
     "policy_every": 1,  # T silent; OC every SAC step updates critics, V and actor
+    "device": "cpu",  # ours: where the maths runs, not what it is
 }
 
 EPSILON = {  # T Table A.3 "decay 0.65 to 0.1"; OC §2.0 the exact schedule

@@ -16,6 +16,7 @@ import csv
 import io
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -245,8 +246,12 @@ class Trainer:
         save_checkpoint(self.out / "checkpoints", self.episode, identity(self.cfg, self.world), state)
 
     # --- the loop ------------------------------------------------------------------
-    def train(self) -> dict:
-        """Train to ``protocol.episodes``, evaluating and checkpointing on the way; then test."""
+    def train(self, stop_when: Callable[[dict], bool] | None = None) -> dict:
+        """Train to ``protocol.episodes``, evaluating and checkpointing on the way; then test.
+
+        ``stop_when`` sees every ``protocol.test_at`` result; when it says so, training ends there
+        (checkpointed, no final test) and that result is returned: how benchmarks/time_to_solve.py
+        stops a run once it is solved."""
         p = self.cfg.protocol
         if (self.out / "test.json").is_file():
             self.release()
@@ -272,10 +277,16 @@ class Trainer:
                     tic = time.perf_counter()
                     row = self._evaluate_and_log(writer)
                     bar.set_postfix(success=f"{row['success_rate']:.2f}", refresh=False)
+                    early = None
                     if self.episode in p.test_at and self.episode != p.episodes:
-                        atomic_write_json(self.out / f"test-ep{self.episode}.json", self.final_test(write=False))
-                    if self.episode % p.checkpoint_every == 0 or self.episode == p.episodes:
+                        early = self.final_test(write=False)
+                        atomic_write_json(self.out / f"test-ep{self.episode}.json", early)
+                        if stop_when is None or not stop_when(early):
+                            early = None
+                    if self.episode % p.checkpoint_every == 0 or self.episode == p.episodes or early:
                         self._checkpoint()
+                    if early:
+                        return early
                     self.wall_seconds += time.perf_counter() - tic
                     tic = time.perf_counter()
             return self.final_test()

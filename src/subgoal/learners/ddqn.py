@@ -16,8 +16,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from subgoal.errors import UpdateProcessError
-from subgoal.learners.networks import Encoder, EncodingName, mlp, numpy_forward, validate_learner
+from subgoal.errors import UpdateProcessError, UsageError
+from subgoal.learners.kernels import MLPKernel, adamw_step
+from subgoal.learners.networks import Encoder, EncodingName, mlp, numpy_forward, on_device, validate_learner
 from subgoal.learners.replay import ReplayBuffer
 from subgoal.learners.update_process import UpdateProcess
 from subgoal.worlds.core import N_ACTIONS, World
@@ -39,6 +40,7 @@ class DDQNConfig:
         buffer_size: Replay capacity (Table A.3: 5e5).
         batch_size: Minibatch (Table A.2: 256).
         updates_per_episode: Gradient steps after every episode (original: 5).
+        device: Where the networks live and learn (``cpu``, ``cuda``, ...); acting reads a numpy copy.
     """
 
     hidden: tuple[int, ...] = (128, 128, 128, 128)
@@ -50,6 +52,7 @@ class DDQNConfig:
     buffer_size: int = 500_000
     batch_size: int = 256
     updates_per_episode: int = 5
+    device: str = "cpu"
 
     def validate(self, prefix: str = "") -> None:
         validate_learner(self, prefix)
@@ -88,11 +91,13 @@ class DDQNSteps:
         cfg: Hyper-parameters (learning rate, weight decay, discount, tau).
     """
 
-    def __init__(self, q: nn.Module, q_target: nn.Module, encoder: Encoder, cfg: DDQNConfig):
+    def __init__(self, q: nn.Sequential, q_target: nn.Sequential, encoder: Encoder, cfg: DDQNConfig):
         self.q, self.q_target, self.encoder, self.cfg = q, q_target, encoder, cfg
         self.optimizer = torch.optim.AdamW(q.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
         self._online = list(q.parameters())
         self._target = list(q_target.parameters())
+        self._q_kernel = MLPKernel.of(q)
+        self._target_kernel = MLPKernel.of(q_target)
 
     @torch.no_grad()
     def td_target(self, batch: dict[str, np.ndarray]) -> torch.Tensor:
@@ -101,21 +106,32 @@ class DDQNSteps:
         x_next = self.encoder.inputs(batch["next_state"], batch["goal"])
         best = self.q(x_next).argmax(dim=1, keepdim=True)
         next_q = self.q_target(x_next).gather(1, best).squeeze(1)
-        not_done = torch.from_numpy(~batch["done"]).float()
-        return torch.from_numpy(batch["reward"]) + self.cfg.gamma * not_done * next_q
+        device = self.encoder.device
+        not_done = on_device(~batch["done"], device).float()
+        return on_device(batch["reward"], device) + self.cfg.gamma * not_done * next_q
 
+    @torch.no_grad()
     def gradient_step(self, batch: dict[str, np.ndarray]):
-        target = self.td_target(batch)
-        x = self.encoder.inputs(batch["state"], batch["goal"])
-        action = torch.from_numpy(batch["action"].astype(np.int64))
-        q = self.q(x).gather(1, action.unsqueeze(1)).squeeze(1)
-        loss = nn.functional.mse_loss(q, target)
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        self.optimizer.step()
-        with torch.no_grad():
-            torch._foreach_lerp_(self._target, self._online, self.cfg.tau)
-        return loss.detach(), q.detach().mean()
+        """One step on the mean squared TD error, as ``td_target`` defines it, by hand (kernels.py):
+        the online net runs s and s' in one product, and learns from the s rows only."""
+        n = len(batch["action"])
+        states = np.concatenate([batch["state"], batch["next_state"]])
+        x = self.encoder.inputs(states, np.concatenate([batch["goal"], batch["goal"]]))
+        q_all = self._q_kernel.forward(x)[0]
+        best = q_all[n:].argmax(dim=1, keepdim=True)
+        next_q = self._target_kernel.forward(x[n:])[0].gather(1, best).squeeze(1)
+        device = self.encoder.device
+        not_done = on_device(~batch["done"], device).float()
+        target = on_device(batch["reward"], device) + self.cfg.gamma * not_done * next_q
+        action = on_device(batch["action"].astype(np.int64), device).unsqueeze(1)
+        q = q_all[:n].gather(1, action).squeeze(1)
+        error = q - target
+        d_out = torch.zeros(1, n, N_ACTIONS, device=device)
+        d_out[0].scatter_(1, action, (error * (2.0 / n)).unsqueeze(1))  # d mean(error^2) / dq
+        self._q_kernel.backward(d_out)
+        adamw_step(self.optimizer)
+        torch._foreach_lerp_(self._target, self._online, self.cfg.tau)
+        return error.square().mean(), q.mean()
 
     def run(self, batches: list[dict[str, np.ndarray]]) -> UpdateStats:
         losses, qs = zip(*(self.gradient_step(batch) for batch in batches))
@@ -147,10 +163,10 @@ class GoalDDQN:
         self.cfg = cfg
         self.world = world
         self.rng = rng
-        self.encoder = Encoder(world, cfg.encoding)
+        self.encoder = Encoder(world, cfg.encoding, cfg.device)
         n_in = self.encoder.pose_dim + self.encoder.goal_dim
-        self.q = mlp(n_in, tuple(cfg.hidden), N_ACTIONS)
-        self.q_target = mlp(n_in, tuple(cfg.hidden), N_ACTIONS)
+        self.q = mlp(n_in, tuple(cfg.hidden), N_ACTIONS).to(cfg.device)
+        self.q_target = mlp(n_in, tuple(cfg.hidden), N_ACTIONS).to(cfg.device)
         self.q_target.load_state_dict(self.q.state_dict())
         self.q_target.requires_grad_(False)
         self.steps = DDQNSteps(self.q, self.q_target, self.encoder, cfg)
@@ -159,20 +175,19 @@ class GoalDDQN:
         self.version = 0  # bumped by every update; greedy caches key on it
         self._numpy_version = -1
         self._numpy_layers: list[tuple[np.ndarray, np.ndarray]] = []
-        self._pose_np = self.encoder.pose_table.numpy()
-        self._goal_np = self.encoder.goal_table.numpy()
+        self._pose_np, self._goal_np = self.encoder.pose_np, self.encoder.goal_np
         self.gradient_steps = 0
 
     # --- acting -------------------------------------------------------------------
     @torch.no_grad()
     def q_values(self, poses, goals) -> np.ndarray:
         """(n, 3) Q values of pose/goal id pairs, one batched forward."""
-        return self.q(self.encoder.inputs(poses, goals)).numpy()
+        return self.q(self.encoder.inputs(poses, goals)).cpu().numpy()
 
     @torch.no_grad()
     def greedy(self, poses, goals) -> np.ndarray:
         """Greedy actions for a batch of (pose, goal) ids; ties go to the lowest action."""
-        return self.q(self.encoder.inputs(poses, goals)).argmax(dim=1).numpy()
+        return self.q(self.encoder.inputs(poses, goals)).argmax(dim=1).cpu().numpy()
 
     @torch.no_grad()
     def greedy_table(self, goal: int) -> list[int]:
@@ -189,7 +204,7 @@ class GoalDDQN:
         samples cost microseconds, where a torch call costs its fixed overhead."""
         if self._numpy_version != self.version:
             self._numpy_layers = [
-                (m.weight.detach().numpy().T.copy(), m.bias.detach().numpy().copy())
+                (m.weight.detach().cpu().numpy().T.copy(), m.bias.detach().cpu().numpy().copy())
                 for m in self.q
                 if isinstance(m, nn.Linear)
             ]
@@ -244,6 +259,8 @@ class GoalDDQN:
 
     def run_updates_in_process(self, threads: int) -> None:
         """From now on the gradient steps run in a child process on the same (shared) weights."""
+        if self.encoder.device.type != "cpu":
+            raise UsageError(f"protocol.update_process shares CPU memory; the low level is on {self.cfg.device}")
         if isinstance(self._runner, DDQNSteps):
             self.q.share_memory()  # in place: the parent acts with what the child writes
             self.q_target.share_memory()
@@ -263,6 +280,8 @@ class GoalDDQN:
             runner.close()
             return
         runner.close()
+        # Sharing moved the weights' storage: steps built before it would write to the old one.
+        self.steps = DDQNSteps(self.q, self.q_target, self.encoder, self.cfg)
         self._runner = self.steps
         self.steps.load_optimizer_state(state)
 

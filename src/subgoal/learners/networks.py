@@ -34,6 +34,19 @@ def validate_learner(cfg, prefix: str) -> None:
         raise ValueError(f"{prefix}tau must lie in (0, 1], got {cfg.tau}")
     if cfg.updates_per_episode < 0:
         raise ValueError(f"{prefix}updates_per_episode must be >= 0, got {cfg.updates_per_episode}")
+    check_device(cfg.device, f"{prefix}device")
+
+
+def check_device(name: str, what: str = "device") -> torch.device:
+    """The torch device ``name`` names, if this machine has it."""
+    try:
+        device = torch.device(name)
+    except (RuntimeError, TypeError):
+        raise ValueError(f"{what} must name a torch device (cpu, cuda, cuda:1, mps), got {name!r}") from None
+    backend = getattr(torch, device.type, None)
+    if device.type != "cpu" and not (backend is not None and backend.is_available()):
+        raise ValueError(f"{what}: this machine has no {device.type} device (torch sees none)")
+    return device
 
 
 def mlp(n_in: int, hidden: tuple[int, ...], n_out: int) -> nn.Sequential:
@@ -104,31 +117,38 @@ class Encoder:
     """Feature tables for poses and goals of one world.
 
     ``pose_table[p]`` and ``goal_table[g]`` are the features of pose id ``p``
-    and goal id ``g``; ``states(ids)`` / ``goals(ids)`` gather a batch.
+    and goal id ``g``; ``states(ids)`` / ``goals(ids)`` gather a batch on ``device``.
     """
 
-    def __init__(self, world: World, encoding: EncodingName):
+    def __init__(self, world: World, encoding: EncodingName, device: str | torch.device = "cpu"):
         if encoding not in ENCODINGS:
             raise ValueError(f"unknown encoding {encoding!r}; choose one of {', '.join(ENCODINGS)}")
         self.encoding = encoding
-        self.pose_table = torch.from_numpy(_pose_features(world.pose_xyd, world, encoding))
-        goal_xy = world.goal_xy(np.arange(world.n_goals))
-        self.goal_table = torch.from_numpy(_pose_features(goal_xy, world, encoding))
+        self.device = torch.device(device)
+        self.pose_np = _pose_features(world.pose_xyd, world, encoding)
+        self.goal_np = _pose_features(world.goal_xy(np.arange(world.n_goals)), world, encoding)
+        self.pose_table = torch.from_numpy(self.pose_np).to(self.device)
+        self.goal_table = torch.from_numpy(self.goal_np).to(self.device)
         self.pose_dim = self.pose_table.shape[1]
         self.goal_dim = self.goal_table.shape[1]
 
     def states(self, ids) -> torch.Tensor:
-        return self.pose_table[_index(ids)]
+        return self.pose_table[_index(ids, self.device)]
 
     def goals(self, ids) -> torch.Tensor:
-        return self.goal_table[_index(ids)]
+        return self.goal_table[_index(ids, self.device)]
 
     def inputs(self, states, goals) -> torch.Tensor:
         """A network's input: the features of each state beside those of its goal."""
         return torch.cat([self.states(states), self.goals(goals)], dim=1)
 
 
-def _index(ids) -> torch.Tensor:
+def _index(ids, device: torch.device) -> torch.Tensor:
     if isinstance(ids, torch.Tensor):
-        return ids
-    return torch.from_numpy(np.ascontiguousarray(ids, dtype=np.int64))
+        return ids.to(device)
+    return torch.from_numpy(np.ascontiguousarray(ids, dtype=np.int64)).to(device)
+
+
+def on_device(array: np.ndarray, device: torch.device) -> torch.Tensor:
+    """A numpy batch column as a tensor on ``device`` (shared memory on the CPU)."""
+    return torch.from_numpy(array).to(device)

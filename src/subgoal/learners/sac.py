@@ -17,7 +17,16 @@ import numpy as np
 import torch
 from torch import nn
 
-from subgoal.learners.networks import Encoder, EncodingName, EnsembleMLP, mlp, numpy_forward, validate_learner
+from subgoal.learners.kernels import MLPKernel, adamw_step
+from subgoal.learners.networks import (
+    Encoder,
+    EncodingName,
+    EnsembleMLP,
+    mlp,
+    numpy_forward,
+    on_device,
+    validate_learner,
+)
 from subgoal.learners.replay import ReplayBuffer
 from subgoal.worlds.core import N_DIRS, World
 
@@ -39,6 +48,7 @@ class SACConfig:
         buffer_size: Replay capacity (1e6).
         batch_size: Minibatch (256).
         updates_per_episode: Critic gradient steps after every episode (5).
+        device: Where the networks live and learn (``cpu``, ``cuda``, ...).
         policy_every: Actor and value gradient steps happen on every ``policy_every``-th critic
             step (1: every step, SAC as the thesis). RCVL uses the actor only when a vicinity is
             empty, so it may update it less often; see docs/fidelity.md.
@@ -55,6 +65,7 @@ class SACConfig:
     batch_size: int = 256
     updates_per_episode: int = 5
     policy_every: int = 1
+    device: str = "cpu"
 
     def validate(self, prefix: str = "high.") -> None:
         validate_learner(self, prefix)
@@ -97,6 +108,46 @@ class Actor(nn.Module):
         return a, log_prob
 
 
+class ActorKernel:
+    """The actor's reparameterised sample and its log-probability (``Actor.forward``), forward and
+    backward by hand (kernels.py), for the policy step.
+
+    Under the reparameterisation z = mu + std * eps the Gaussian's quadratic term is -eps^2 / 2, a
+    constant of the parameters, so only -log std and the tanh correction carry gradient.
+    """
+
+    def __init__(self, actor: Actor):
+        self.trunk, self.mu, self.log_std = (MLPKernel.of(m) for m in (actor.trunk, actor.mu, actor.log_std))
+
+    @torch.no_grad()
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        h = self.trunk.forward(x)[0].relu()
+        mu = self.mu.forward(h)[0]
+        raw = self.log_std.forward(h)[0]
+        log_std = raw.clamp(LOG_STD_MIN, LOG_STD_MAX)
+        std = log_std.exp()
+        eps = torch.randn_like(mu)
+        a = torch.tanh(mu + std * eps)
+        log_prob = (-0.5 * eps.square() - log_std - 0.5 * math.log(2 * math.pi)).sum(1)
+        log_prob = log_prob - torch.log(1 - a.square() + 1e-6).sum(1)
+        self._saved = h, raw, std, eps, a
+        return a, log_prob
+
+    @torch.no_grad()
+    def backward(self, d_a: torch.Tensor, d_log_prob: torch.Tensor) -> None:
+        """Writes the actor's gradients of a loss with these gradients at ``a`` and ``log_prob``."""
+        h, raw, std, eps, a = self._saved
+        d_lp = d_log_prob.unsqueeze(1)
+        one_minus_a2 = 1 - a.square()
+        d_a = d_a + d_lp * 2 * a / (one_minus_a2 + 1e-6)  # the tanh correction -log(1 - a^2 + 1e-6)
+        d_z = d_a * one_minus_a2
+        d_log_std = d_z * eps * std - d_lp
+        d_raw = d_log_std * ((raw >= LOG_STD_MIN) & (raw <= LOG_STD_MAX))
+        d_h = self.mu.backward(d_z.unsqueeze(0), input_grad=True)
+        d_h = d_h + self.log_std.backward(d_raw.unsqueeze(0), input_grad=True)
+        self.trunk.backward((d_h * (h > 0)).unsqueeze(0))
+
+
 class GoalSAC:
     """SAC proposing subgoal poses (or cells) for (state, goal) pairs.
 
@@ -113,7 +164,8 @@ class GoalSAC:
     def __init__(self, world: World, cfg: SACConfig, rng: np.random.Generator):
         cfg.validate()
         self.cfg, self.world, self.rng = cfg, world, rng
-        self.encoder = Encoder(world, cfg.encoding)
+        self.encoder = Encoder(world, cfg.encoding, cfg.device)
+        device = self.encoder.device
         pose_mode = world.goal_mode == "pose"
         self.box = torch.tensor(
             [world.layout.width, world.layout.height] + ([N_DIRS] if pose_mode else []), dtype=torch.float32
@@ -121,10 +173,10 @@ class GoalSAC:
         self.n_act = len(self.box)
         sg_in = self.encoder.pose_dim + self.encoder.goal_dim
         hidden = tuple(cfg.hidden)
-        self.actor = Actor(sg_in, hidden, self.n_act)
-        self.critics = EnsembleMLP(2, sg_in + self.n_act, hidden, 1)  # Q1 and Q2
-        self.v = mlp(sg_in, hidden, 1)
-        self.v_target = mlp(sg_in, hidden, 1)
+        self.actor = Actor(sg_in, hidden, self.n_act).to(device)
+        self.critics = EnsembleMLP(2, sg_in + self.n_act, hidden, 1).to(device)  # Q1 and Q2
+        self.v = mlp(sg_in, hidden, 1).to(device)
+        self.v_target = mlp(sg_in, hidden, 1).to(device)
         self.v_target.load_state_dict(self.v.state_dict())
         self.v_target.requires_grad_(False)
 
@@ -132,16 +184,20 @@ class GoalSAC:
             return torch.optim.AdamW(module.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
 
         self.optimizers = {"actor": adamw(self.actor), "critics": adamw(self.critics), "v": adamw(self.v)}
+        # Every gradient step runs by hand (kernels.py): same maths as autograd, a fraction of its overhead.
+        self._critics_kernel, self._v_kernel = MLPKernel.of(self.critics), MLPKernel.of(self.v)
+        self._actor_kernel = ActorKernel(self.actor)
         self.buffer = ReplayBuffer(cfg.buffer_size, HIGH_FIELDS)
         # Actions are stored as grid ids over the whole box, walls included, so that a
         # proposal onto a wall can be penalised like any other. The critics see the box
         # coordinates of the cell centre, scaled to [0, 1].
         self._dims = self.box.numpy().astype(np.int64)
         grid = np.stack(np.unravel_index(np.arange(int(np.prod(self._dims))), self._dims[::-1]), axis=1)[:, ::-1]
-        self.action_table = torch.from_numpy(grid.astype(np.float32) + 0.5) / self.box
+        self._action_np = (grid.astype(np.float32) + 0.5) / self.box.numpy()
+        self.action_table = torch.from_numpy(self._action_np).to(device)
+        self._box = self.box.to(device)
         self._v_params, self._vt_params = list(self.v.parameters()), list(self.v_target.parameters())
-        self._pose_np, self._goal_np = self.encoder.pose_table.numpy(), self.encoder.goal_table.numpy()
-        self._action_np = self.action_table.numpy()
+        self._pose_np, self._goal_np = self.encoder.pose_np, self.encoder.goal_np
         self._numpy_critics: list[tuple[np.ndarray, np.ndarray]] = []
         self._numpy_key: int | None = None
         self.gradient_steps = 0
@@ -161,7 +217,7 @@ class GoalSAC:
         after a refused subgoal.
         """
         a, _ = self.actor(self.encoder.inputs([state], [goal]), deterministic=deterministic)
-        coords = np.floor(((a[0] + 1) / 2 * self.box).numpy())
+        coords = np.floor(((a[0] + 1) / 2 * self._box).cpu().numpy())
         if noise is not None:
             coords = coords + noise
         coords = np.clip(coords, 0, self._dims - 1).astype(np.int64)
@@ -181,7 +237,7 @@ class GoalSAC:
         """
         if self._numpy_key != self.gradient_steps:
             self._numpy_critics = [
-                (w.detach().numpy().copy(), b.detach().numpy().copy())
+                (w.detach().cpu().numpy().copy(), b.detach().cpu().numpy().copy())
                 for w, b in zip(self.critics.weights, self.critics.biases)
             ]
             self._numpy_key = self.gradient_steps
@@ -196,7 +252,7 @@ class GoalSAC:
 
     @torch.no_grad()
     def state_value(self, states, goals) -> np.ndarray:
-        return self.v(self.encoder.inputs(states, goals)).squeeze(1).numpy()
+        return self.v(self.encoder.inputs(states, goals)).squeeze(1).cpu().numpy()
 
     # --- learning ----------------------------------------------------------------------
     def store(self, state, action, reward, next_state, goal, done) -> None:
@@ -215,9 +271,10 @@ class GoalSAC:
     def _gradient_step(self, batch: dict[str, np.ndarray], update_policy: bool = True) -> torch.Tensor:
         cfg = self.cfg
         sg = self.encoder.inputs(batch["state"], batch["goal"])
-        action = self.action_table[torch.from_numpy(batch["action"].astype(np.int64))]
-        reward = torch.from_numpy(batch["reward"])
-        not_done = torch.from_numpy(~batch["done"]).float()
+        device = self.encoder.device
+        action = self.action_table[on_device(batch["action"].astype(np.int64), device)]
+        reward = on_device(batch["reward"], device)
+        not_done = on_device(~batch["done"], device).float()
         with torch.no_grad():
             q_target = reward
             if not_done.any():  # Monte-Carlo tuples are all terminal: their target is the return
@@ -225,36 +282,35 @@ class GoalSAC:
                     self.encoder.inputs(batch["next_state"], batch["goal"])
                 ).squeeze(1)
         sa = torch.cat([sg, action], 1)
-        q = self.critics(sa).squeeze(2)  # (2, batch): both critics regress the same target
-        q_loss = 2 * nn.functional.mse_loss(q, q_target.expand_as(q))
-        self.optimizers["critics"].zero_grad(set_to_none=True)
-        q_loss.backward()
-        self.optimizers["critics"].step()
+        q = self._critics_kernel.forward(sa)  # (2, batch, 1): both critics regress the same target
+        error = q - q_target.view(1, -1, 1)
+        q_loss = 2 * error.square().mean()
+        self._critics_kernel.backward(error * (4.0 / error.numel()))  # d q_loss / dq
+        adamw_step(self.optimizers["critics"])
         if update_policy:
             self._policy_step(sg)
         self.gradient_steps += 1
-        return q_loss.detach()
+        return q_loss
 
+    @torch.no_grad()
     def _policy_step(self, sg: torch.Tensor) -> None:
+        """V regresses min Q - alpha log pi of a fresh sample; the actor descends
+        alpha log pi - min Q (the twin critics fixed), then the target V follows."""
         cfg = self.cfg
-        self.critics.requires_grad_(False)  # the actor's loss needs no critic weight gradients
-        a, log_prob = self.actor(sg)
+        a, log_prob = self._actor_kernel.forward(sg)
         sa_pi = torch.cat([sg, (a + 1) / 2], 1)  # the box point, scaled to [0, 1]
-        q_pi = self.critics(sa_pi).squeeze(2).min(dim=0).values
-        with torch.no_grad():
-            v_target = q_pi - cfg.alpha * log_prob
-        v_loss = nn.functional.mse_loss(self.v(sg).squeeze(1), v_target)
-        self.optimizers["v"].zero_grad(set_to_none=True)
-        v_loss.backward()
-        self.optimizers["v"].step()
+        q = self._critics_kernel.forward(sa_pi)[:, :, 0]
+        q_pi, lower = q.min(dim=0)
+        v_error = self._v_kernel.forward(sg)[0, :, 0] - (q_pi - cfg.alpha * log_prob)
+        self._v_kernel.backward((v_error * (2.0 / len(v_error))).view(1, -1, 1))  # d mse / dV
+        adamw_step(self.optimizers["v"])
 
-        actor_loss = (cfg.alpha * log_prob - q_pi).mean()
-        self.optimizers["actor"].zero_grad(set_to_none=True)
-        actor_loss.backward()
-        self.optimizers["actor"].step()
-        self.critics.requires_grad_(True)
-        with torch.no_grad():
-            torch._foreach_lerp_(self._vt_params, self._v_params, cfg.tau)
+        n = len(q_pi)  # actor loss: mean(alpha log pi - min Q)
+        d_q = torch.zeros_like(q).scatter_(0, lower.unsqueeze(0), -1.0 / n).unsqueeze(2)
+        d_sa = self._critics_kernel.backward(d_q, weight_grads=False, input_grad=True)
+        self._actor_kernel.backward(d_sa[:, -self.n_act :] / 2, torch.full_like(log_prob, cfg.alpha / n))
+        adamw_step(self.optimizers["actor"])
+        torch._foreach_lerp_(self._vt_params, self._v_params, cfg.tau)
 
     # --- checkpointing ------------------------------------------------------------------
     def state_dict(self) -> dict:

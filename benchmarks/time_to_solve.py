@@ -1,0 +1,106 @@
+"""Wall-clock to solve: RCVL (today's defaults) on FourRooms-15x15 to >= 0.97 test success, and
+DDQN+HER on Empty-15x15 to >= 0.99 with steps/optimal <= 1.01, several seeds.
+
+    python benchmarks/time_to_solve.py [--seeds 0,1,2] [--check-every 250] [--tasks rcvl,ddqn-her]
+
+Each seed is a real training run (``subgoal train``'s Trainer, its protocol evaluations every 50
+episodes included) with a 1000-episode greedy test on the test stream every ``--check-every``
+episodes; the run stops at the first test that meets the task's bar. Printed per seed: the
+episodes and the training wall-clock at that test (the time of the benchmark's own tests is
+taken out), then the median per task. Run it with both cores free. The last line is
+``time_to_0.97 <median seconds> s``, RCVL's median.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from subgoal.experiments.files import read_json
+from subgoal.experiments.report import machine
+from subgoal.experiments.setup import resolve_config
+from subgoal.experiments.trainer import Trainer
+
+
+@dataclass(frozen=True)
+class Task:
+    algo: str
+    env: str
+    success: float
+    steps_over_optimal: float | None = None
+    max_episodes: int = 25_000
+
+    def solved(self, test: dict) -> bool:
+        if test["success_rate"] < self.success:
+            return False
+        return self.steps_over_optimal is None or test["steps_over_optimal"] <= self.steps_over_optimal
+
+    def bar(self) -> str:
+        extra = f", steps/optimal <= {self.steps_over_optimal}" if self.steps_over_optimal else ""
+        return f"test success >= {self.success}{extra}"
+
+
+TASKS = {
+    "rcvl": Task("rcvl", "FourRooms-15x15", 0.97),
+    "ddqn-her": Task("ddqn-her", "Empty-15x15", 0.99, 1.01),
+}
+
+
+def time_to_solve(task: Task, seed: int, check_every: int, root: Path, overrides: dict) -> dict | None:
+    """The first periodic test that solves the task: episodes, training seconds, its metrics."""
+    checks = tuple(range(check_every, task.max_episodes, check_every))
+    cfg = resolve_config(
+        task.algo,
+        env=task.env,
+        seed=seed,
+        overrides=overrides,
+        protocol={"episodes": task.max_episodes, "test_at": checks},
+    )
+    out = root / f"{task.algo}-s{seed}"
+    result = Trainer.create(cfg, out, quiet=True).train(stop_when=task.solved)
+    if not task.solved(result):
+        return None
+    earlier = [read_json(out / f"test-ep{e}.json") for e in checks if e < result["episodes_trained"]]
+    train_seconds = result["wall_seconds"] - sum(t["test_wall_seconds"] for t in earlier)
+    return {"episodes": result["episodes_trained"], "seconds": train_seconds, **result}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", default="0,1,2")
+    parser.add_argument("--check-every", type=int, default=250, help="episodes between the 1000-episode tests")
+    parser.add_argument("--tasks", default="ddqn-her,rcvl", help=f"comma-separated, of {', '.join(TASKS)}")
+    parser.add_argument("--update-process", action="store_true", help="RCVL: protocol.update_process on")
+    args = parser.parse_args()
+    seeds = [int(s) for s in args.seeds.split(",")]
+    print(f"machine: {machine()}")
+    medians = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in args.tasks.split(","):
+            task = TASKS[name]
+            overrides = {"protocol": {"update_process": True}} if args.update_process and name == "rcvl" else {}
+            print(f"{task.algo} on {task.env} (defaults{', update process' if overrides else ''}) to {task.bar()}:")
+            seconds = []
+            for seed in seeds:
+                hit = time_to_solve(task, seed, args.check_every, Path(tmp), overrides)
+                if hit is None:
+                    print(f"  seed {seed}: not solved in {task.max_episodes} episodes")
+                    seconds.append(float("inf"))
+                    continue
+                seconds.append(hit["seconds"])
+                print(
+                    f"  seed {seed}: {hit['seconds']:7.1f} s, {hit['episodes']:6d} episodes, "
+                    f"{hit['env_steps']} env steps (test success {hit['success_rate']:.3f}, "
+                    f"steps/optimal {hit['steps_over_optimal']:.3f})"
+                )
+            medians[name] = statistics.median(seconds)
+            print(f"  median {medians[name]:.1f} s over {len(seeds)} seeds")
+    if "rcvl" in medians:
+        print(f"time_to_0.97 {medians['rcvl']:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
