@@ -72,3 +72,11 @@ def test_the_example_trains_loads_and_rolls_out(tmp_path):
     assert out.returncode == 0, out.stderr
     assert "final test:" in out.stdout and "rolled out:" in out.stdout
     assert (tmp_path / "example" / "test.json").is_file()
+
+
+def test_overrides_merge_dotted_keys_and_nested_dicts_at_every_depth():
+    from subgoal.api import _nested
+
+    given = {"agent": {"q": {"hidden": [8]}}, "agent.q.lr": 0.1, "agent.high.alpha": 0.5}
+    assert _nested(given) == {"agent": {"q": {"hidden": [8], "lr": 0.1}, "high": {"alpha": 0.5}}}
+    assert given["agent"] == {"q": {"hidden": [8]}}  # the caller's dicts are left as they were

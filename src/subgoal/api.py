@@ -17,6 +17,7 @@ run.evaluate(episodes=1000)                # the test.json fields
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any
 
@@ -26,19 +27,20 @@ from subgoal.errors import UsageError
 
 
 def _nested(overrides: dict[str, Any]) -> dict:
-    """Overrides as dotted keys (``{"agent.radius": 2}``) or nested dicts (``agent={"radius": 2}``)."""
+    """Overrides as dotted keys (``{"agent.radius": 2}``) or nested dicts (``agent={"radius": 2}``),
+    merged at every depth (a dotted key beside a nested dict of the same branch keeps both)."""
     from subgoal.experiments.config import dotted_to_nested
 
-    dotted = {k: v for k, v in overrides.items() if "." in k}
-    nested = dotted_to_nested(dotted)
-    for key, value in overrides.items():
-        if "." in key:
-            continue
-        if isinstance(value, dict) and isinstance(nested.get(key), dict):
-            nested[key] = {**nested[key], **value}
-        else:
-            nested[key] = value
-    return nested
+    def merge(into: dict, other: dict) -> dict:
+        for key, value in other.items():
+            if isinstance(value, dict) and isinstance(into.get(key), dict):
+                merge(into[key], value)
+            else:
+                into[key] = value
+        return into
+
+    plain = copy.deepcopy({k: v for k, v in overrides.items() if "." not in k})
+    return merge(plain, dotted_to_nested({k: v for k, v in overrides.items() if "." in k}))
 
 
 def train(
@@ -65,7 +67,7 @@ def train(
         overwrite: Replace a subgoal run already in ``out``.
         **overrides: Configuration keys, dotted (``**{"agent.radius": 2}``) or nested (``agent={...}``).
     """
-    from subgoal.experiments.setup import resolve_config
+    from subgoal.experiments.setup import default_run_dir, resolve_config
     from subgoal.experiments.trainer import Trainer
 
     cfg = resolve_config(
@@ -74,9 +76,9 @@ def train(
         overrides=_nested(overrides),
         env=env,
         seed=seed,
-        protocol={"episodes": episodes} if episodes is not None else None,
+        episodes=episodes,
     )
-    out = Path(out) if out is not None else Path("runs") / f"{cfg.algo}-{Path(cfg.env).stem}-s{cfg.seed}"
+    out = Path(out) if out is not None else default_run_dir(cfg)
     Trainer.create(cfg, out, overwrite=overwrite, quiet=not progress).train()
     return Run(out)
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 def _cmd_train(args: argparse.Namespace) -> int:
     from subgoal.experiments.config import parse_set
-    from subgoal.experiments.setup import resolve_config
+    from subgoal.experiments.setup import default_run_dir, resolve_config
     from subgoal.experiments.trainer import Trainer
 
     if args.resume is not None:
@@ -51,7 +51,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             overrides=parse_set(args.set or []),
             env=args.env,
             seed=args.seed,
-            protocol={"episodes": args.episodes} if args.episodes is not None else None,
+            episodes=args.episodes,
         )
         if args.print_config:
             import yaml
@@ -60,7 +60,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
             print(yaml.safe_dump(to_dict(cfg), sort_keys=False), end="")
             return 0
-        out = args.out or Path("runs") / f"{cfg.algo}-{Path(cfg.env).stem}-s{cfg.seed}"
+        out = args.out or default_run_dir(cfg)
         trainer = Trainer.create(cfg, out, overwrite=args.overwrite, quiet=args.quiet)
     try:
         result = trainer.train()

@@ -26,9 +26,11 @@ def resolve_config(
     preset: str = "default",
     files: list[Path] | tuple = (),
     overrides: dict | None = None,
+    episodes: int | None = None,
     **flags: Any,
 ) -> TrainConfig:
-    """Defaults -> preset -> YAML files -> overrides (nested dict) -> explicit flags."""
+    """Defaults -> preset -> YAML files -> overrides (nested dict) -> explicit flags
+    (``episodes`` is ``protocol.episodes``)."""
     entry = algorithm_entry(algo)
     if preset not in entry.presets:
         raise UsageError(f"unknown preset {preset!r} for {algo}; choose one of {', '.join(entry.presets)}")
@@ -44,12 +46,19 @@ def resolve_config(
             raise UsageError("the algorithm is chosen with --algo, not --set")
         apply(cfg, overrides)
     apply(cfg, {k: v for k, v in flags.items() if v is not None})
+    if episodes is not None:
+        apply(cfg, {"protocol": {"episodes": episodes}})
     cfg.env = canonical_env(cfg.env)
     try:
         cfg.validate()
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     return cfg
+
+
+def default_run_dir(cfg: TrainConfig) -> Path:
+    """Where a run goes unless told: ``runs/ALGO-WORLD-sSEED`` (the command line's and the API's)."""
+    return Path("runs") / f"{cfg.algo}-{Path(cfg.env).stem}-s{cfg.seed}"
 
 
 def load_run_config(run_dir: Path) -> TrainConfig:

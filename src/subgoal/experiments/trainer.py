@@ -92,8 +92,9 @@ def run_layout(cfg: TrainConfig, out: Path | None = None) -> Layout:
     return resolve_layout(cfg.env)
 
 
-def make_world(cfg: TrainConfig, out: Path | None = None) -> World:
-    return World(run_layout(cfg, out), cfg.agent.goal_mode, cfg.protocol.max_episode_steps)
+def make_world(cfg: TrainConfig) -> World:
+    """The world a run's configuration names (a map file: as it is on disk now)."""
+    return World(run_layout(cfg), cfg.agent.goal_mode, cfg.protocol.max_episode_steps)
 
 
 def identity(cfg: TrainConfig, world: World) -> dict:
