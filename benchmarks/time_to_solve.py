@@ -19,6 +19,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from subgoal.experiments.config import parse_set
 from subgoal.experiments.files import read_json
 from subgoal.experiments.report import machine
 from subgoal.experiments.setup import resolve_config
@@ -74,6 +75,7 @@ def main() -> None:
     parser.add_argument("--check-every", type=int, default=250, help="episodes between the 1000-episode tests")
     parser.add_argument("--tasks", default="ddqn-her,rcvl", help=f"comma-separated, of {', '.join(TASKS)}")
     parser.add_argument("--update-process", action="store_true", help="RCVL: protocol.update_process on")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a config override, all tasks")
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     print(f"machine: {machine()}")
@@ -81,8 +83,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.tasks.split(","):
             task = TASKS[name]
-            overrides = {"protocol": {"update_process": True}} if args.update_process and name == "rcvl" else {}
-            print(f"{task.algo} on {task.env} (defaults{', update process' if overrides else ''}) to {task.bar()}:")
+            sets = [*args.set, *(["protocol.update_process=true"] if args.update_process and name == "rcvl" else [])]
+            overrides = parse_set(sets)
+            print(f"{task.algo} on {task.env} ({' '.join(sets) or 'defaults'}) to {task.bar()}:")
             seconds = []
             for seed in seeds:
                 hit = time_to_solve(task, seed, args.check_every, Path(tmp), overrides)

@@ -9,6 +9,7 @@ from typing import Any
 from subgoal.algorithms.base import Algorithm
 from subgoal.algorithms.flat import FlatConfig, FlatDDQN
 from subgoal.algorithms.lrgp import LRGP, LRGPConfig
+from subgoal.algorithms.options import paper_values
 from subgoal.algorithms.rcrl import RCRL, RCRLConfig
 from subgoal.algorithms.rcvl import RCVL, RCVLConfig
 from subgoal.learners.her import HERConfig
@@ -44,27 +45,30 @@ _FLAT_ORIGINAL = {
 
 # Hierarchies: the thesis protocol (Tables A.1-A.4 as written, 50k episodes), and the
 # original code's choices where they differ (original-code.md §2.0-2.3).
+# The algorithms' own options add their thesis values (``option(paper=...)``) to both.
 _HIER_THESIS = {
     "agent.high.policy_every": 1,
-    "agent.shortcut": "never",
-    "agent.retry_stuck": False,
     "agent.low.hidden": [128, 128, 128, 128],
     "agent.low.encoding": "raw",
     "agent.high.encoding": "raw",
-    "agent.subgoal_match": "pose",
     "protocol.episodes": 50_000,
 }
 _HIER_ORIGINAL = {
     "agent.high.policy_every": 1,
-    "agent.shortcut": "never",
-    "agent.retry_stuck": False,
     "agent.low.hidden": [256, 256],
     "agent.low.encoding": "raw",
     "agent.high.encoding": "raw",
     "agent.her.terminal_on_success": False,
     "agent.mc_variant": "original",
-    "agent.subgoal_match": "pose",
 }
+
+
+def _papers(config_class: type) -> dict[str, dict[str, Any]]:
+    """A hierarchy's presets: the thesis's and the original's keys, each with the options' own
+    thesis values (``option(paper=...)``)."""
+    own = paper_values(config_class())
+    return {"thesis": {**_HIER_THESIS, **own}, "original": {**_HIER_ORIGINAL, **own}}
+
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {
     "ddqn": AlgorithmEntry(
@@ -82,35 +86,19 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
     "lrgp": AlgorithmEntry(
         LRGP,
         LRGPConfig,
-        {"default": {}, "thesis": _HIER_THESIS, "original": _HIER_ORIGINAL, "pose": {"agent.goal_mode": "pose"}},
+        {"default": {}, **_papers(LRGPConfig), "pose": {"agent.goal_mode": "pose"}},
         "LRGP: SAC proposes subgoals onto a goal stack, DDQN walks them (2-D goals by default)",
     ),
     "rcvl": AlgorithmEntry(
         RCVL,
         RCVLConfig,
-        {
-            "default": {},
-            "thesis": {
-                **_HIER_THESIS,
-                "agent.candidate_q": "q1",
-                "agent.exclude_current_cell": False,
-                "agent.exclude_stack": False,
-                "agent.step_tiebreak": "never",
-            },
-            "original": {
-                **_HIER_ORIGINAL,
-                "agent.candidate_q": "q1",
-                "agent.exclude_current_cell": False,
-                "agent.exclude_stack": False,
-                "agent.step_tiebreak": "never",
-            },
-        },
+        {"default": {}, **_papers(RCVLConfig)},
         "RCVL: subgoals chosen by value from a learned vicinity memory",
     ),
     "rcrl": AlgorithmEntry(
         RCRL,
         RCRLConfig,
-        {"default": {}, "thesis": _HIER_THESIS, "original": _HIER_ORIGINAL, "levelled": {"agent.levelled": True}},
+        {"default": {}, **_papers(RCRLConfig), "levelled": {"agent.levelled": True}},
         "RCRL: proposed starting states, manual positioning, recursion folding back (--preset levelled: §6.1.2)",
     ),
 }

@@ -94,11 +94,11 @@ class HierarchyConfig:
     high_horizon: int = 15
     mc_variant: MCVariant = "thesis"
     high_reward: HighReward = "runs"
-    subgoal_match: SubgoalMatch = "pose"
+    subgoal_match: SubgoalMatch = option("pose", paper="pose")
     low_learning: bool = True
     goal_mode: GoalMode = "pose"
-    shortcut: DecisionMode = option("never", test_time=True, legacy="never")
-    retry_stuck: bool = option(False, test_time=True, legacy=False)
+    shortcut: DecisionMode = option("never", test_time=True, legacy="never", paper="never")
+    retry_stuck: bool = option(False, test_time=True, legacy=False, paper=False)
 
     def validate(self) -> None:
         self.low.validate("low.")

@@ -1,10 +1,11 @@
 """The options of the algorithms' configurations, each declared once, on its dataclass field.
 
 A field made with ``option`` carries what the other layers need to know of it: whether it only
-decides how a trained agent acts (``subgoal eval --set`` may then change it on a checkpoint), and
-the value that runs saved before the option existed ran with (a saved config that lacks the key
-loads with it). Every choice is a ``Literal`` type, checked here for dataclasses built in code and
-by the config layer for files and ``--set``.
+decides how a trained agent acts (``subgoal eval --set`` may then change it on a checkpoint), the
+value that runs saved before the option existed ran with (a saved config that lacks the key
+loads with it), and the value of the thesis and the original code where ours differs (both
+``--preset thesis`` and ``--preset original`` take it). Every choice is a ``Literal`` type,
+checked here for dataclasses built in code and by the config layer for files and ``--set``.
 """
 
 from __future__ import annotations
@@ -16,17 +17,22 @@ from typing import Any, Literal
 DecisionMode = Literal["never", "test", "always"]  # when a decision option acts: never, in greedy episodes, always
 
 
-def option(default: Any, *, test_time: bool = False, legacy: Any = dataclasses.MISSING) -> Any:
+def option(
+    default: Any, *, test_time: bool = False, legacy: Any = dataclasses.MISSING, paper: Any = dataclasses.MISSING
+) -> Any:
     """A configuration field.
 
     Args:
         default: Its default.
         test_time: It changes only how a trained agent decides, never what it learned.
         legacy: The value runs saved before the option existed ran with.
+        paper: The value of the thesis and of the original code, where they agree and ours differs.
     """
     metadata: dict[str, Any] = {"test_time": test_time}
     if legacy is not dataclasses.MISSING:
         metadata["legacy"] = legacy
+    if paper is not dataclasses.MISSING:
+        metadata["paper"] = paper
     return dataclasses.field(default=default, metadata=metadata)
 
 
@@ -36,6 +42,11 @@ def test_time_options(config) -> tuple[str, ...]:
 
 def legacy_values(config) -> dict[str, Any]:
     return {f.name: f.metadata["legacy"] for f in dataclasses.fields(config) if "legacy" in f.metadata}
+
+
+def paper_values(config, prefix: str = "agent.") -> dict[str, Any]:
+    """The fields' values in the thesis and the original code, as dotted preset keys."""
+    return {prefix + f.name: f.metadata["paper"] for f in dataclasses.fields(config) if "paper" in f.metadata}
 
 
 def check_choices(config, prefix: str = "") -> None:

@@ -93,16 +93,16 @@ class RCVLConfig(HierarchyConfig):
     """
 
     high: SACConfig = field(default_factory=lambda: SACConfig(policy_every=5))
-    subgoal_match: SubgoalMatch = "cell"
-    shortcut: DecisionMode = option("test", test_time=True, legacy="never")
-    retry_stuck: bool = option(True, test_time=True, legacy=False)
+    subgoal_match: SubgoalMatch = option("cell", paper="pose")
+    shortcut: DecisionMode = option("test", test_time=True, legacy="never", paper="never")
+    retry_stuck: bool = option(True, test_time=True, legacy=False, paper=False)
 
     radius: int = 1
     symmetric: bool = False
-    candidate_q: CandidateQ = "min"
-    exclude_current_cell: bool = True
-    exclude_stack: bool = option(True, test_time=True, legacy=False)
-    step_tiebreak: DecisionMode = option("test", test_time=True, legacy="never")
+    candidate_q: CandidateQ = option("min", paper="q1")
+    exclude_current_cell: bool = option(True, paper=False)
+    exclude_stack: bool = option(True, test_time=True, legacy=False, paper=False)
+    step_tiebreak: DecisionMode = option("test", test_time=True, legacy="never", paper="never")
     step_tiebreak_margin: float = option(1.0, test_time=True)
     value_estimation: bool = False
     preliminary: PreliminaryConfig = field(default_factory=PreliminaryConfig)
