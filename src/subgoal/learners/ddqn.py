@@ -105,10 +105,11 @@ class DDQNSteps:
         online net picks the next action and the target net scores it."""
         x_next = self.encoder.inputs(batch["next_state"], batch["goal"])
         best = self.q(x_next).argmax(dim=1, keepdim=True)
-        next_q = self.q_target(x_next).gather(1, best).squeeze(1)
-        device = self.encoder.device
-        not_done = on_device(~batch["done"], device).float()
-        return on_device(batch["reward"], device) + self.cfg.gamma * not_done * next_q
+        return self._bootstrap(batch, self.q_target(x_next).gather(1, best).squeeze(1))
+
+    def _bootstrap(self, batch: dict[str, np.ndarray], next_q: torch.Tensor) -> torch.Tensor:
+        not_done = on_device(~batch["done"], self.encoder.device).float()
+        return on_device(batch["reward"], self.encoder.device) + self.cfg.gamma * not_done * next_q
 
     @torch.no_grad()
     def gradient_step(self, batch: dict[str, np.ndarray]):
@@ -119,14 +120,11 @@ class DDQNSteps:
         x = self.encoder.inputs(states, np.concatenate([batch["goal"], batch["goal"]]))
         q_all = self._q_kernel.forward(x)[0]
         best = q_all[n:].argmax(dim=1, keepdim=True)
-        next_q = self._target_kernel.forward(x[n:])[0].gather(1, best).squeeze(1)
-        device = self.encoder.device
-        not_done = on_device(~batch["done"], device).float()
-        target = on_device(batch["reward"], device) + self.cfg.gamma * not_done * next_q
-        action = on_device(batch["action"].astype(np.int64), device).unsqueeze(1)
+        target = self._bootstrap(batch, self._target_kernel.forward(x[n:])[0].gather(1, best).squeeze(1))
+        action = on_device(batch["action"].astype(np.int64), self.encoder.device).unsqueeze(1)
         q = q_all[:n].gather(1, action).squeeze(1)
         error = q - target
-        d_out = torch.zeros(1, n, N_ACTIONS, device=device)
+        d_out = torch.zeros(1, n, N_ACTIONS, device=self.encoder.device)
         d_out[0].scatter_(1, action, (error * (2.0 / n)).unsqueeze(1))  # d mean(error^2) / dq
         self._q_kernel.backward(d_out)
         adamw_step(self.optimizer)
