@@ -58,6 +58,35 @@ def test_same_seed_same_metrics_and_different_seed_differs(tmp_path):
     assert {k: v for k, v in ta.items() if "wall" not in k} == {k: v for k, v in tb.items() if "wall" not in k}
 
 
+def test_training_stops_at_the_first_interim_test_that_says_so_and_can_go_on(tmp_path):
+    cfg = resolve_config(
+        "ddqn-her",
+        env="Empty-5x5",
+        episodes=100,
+        overrides=parse_set(
+            [
+                "protocol.eval_every=25",
+                "protocol.checkpoint_every=100",
+                "protocol.test_episodes=50",
+                "protocol.test_at=[25,50,75]",
+            ]
+        ),
+    )
+    seen = []
+
+    def solved(test: dict) -> bool:
+        seen.append(test["episodes_trained"])
+        return test["episodes_trained"] == 50
+
+    out = tmp_path / "stopped"
+    result = Trainer.create(cfg, out, quiet=True).train(stop_when=solved)
+    assert seen == [25, 50] and result["episodes_trained"] == 50
+    assert result == json.loads((out / "test-ep50.json").read_text())
+    assert not (out / "test.json").exists()  # no final test: the run is not over
+    assert latest_checkpoint(out / "checkpoints").name == "ep-0000050"  # it stops checkpointed
+    assert Trainer.resume(out, quiet=True).train()["episodes_trained"] == 100
+
+
 def test_checkpoint_round_trip_restores_the_agent(tmp_path):
     run = train(tmp_path, "r", episodes=50)
     t1 = Trainer.load(run)

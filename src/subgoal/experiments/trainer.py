@@ -278,16 +278,15 @@ class Trainer:
                     tic = time.perf_counter()
                     row = self._evaluate_and_log(writer)
                     bar.set_postfix(success=f"{row['success_rate']:.2f}", refresh=False)
-                    early = None
+                    stop = False
                     if self.episode in p.test_at and self.episode != p.episodes:
-                        early = self.final_test(write=False)
-                        atomic_write_json(self.out / f"test-ep{self.episode}.json", early)
-                        if stop_when is None or not stop_when(early):
-                            early = None
-                    if self.episode % p.checkpoint_every == 0 or self.episode == p.episodes or early:
+                        interim = self.final_test(write=False)
+                        atomic_write_json(self.out / f"test-ep{self.episode}.json", interim)
+                        stop = stop_when is not None and stop_when(interim)
+                    if self.episode % p.checkpoint_every == 0 or self.episode == p.episodes or stop:
                         self._checkpoint()
-                    if early:
-                        return early
+                    if stop:
+                        return interim
                     self.wall_seconds += time.perf_counter() - tic
                     tic = time.perf_counter()
             return self.final_test()

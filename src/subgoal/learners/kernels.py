@@ -18,14 +18,19 @@ from torch import nn
 Layer = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]  # weight, bias, their gradients
 
 
+def _with_gradients(params) -> None:
+    """Gradient tensors that stay: the kernels write into views of them."""
+    for p in params:
+        if p.grad is None:
+            p.grad = torch.zeros_like(p)
+
+
 def _linear_layers(net: nn.Sequential) -> list[Layer]:
     """``(k=1, in, out)`` views of an ``nn.Sequential`` of Linear and ReLU, and of its gradients."""
+    _with_gradients(net.parameters())
     layers = []
     for m in net:
         if isinstance(m, nn.Linear):
-            for p in (m.weight, m.bias):
-                if p.grad is None:
-                    p.grad = torch.zeros_like(p)
             layers.append(
                 (
                     m.weight.t().unsqueeze(0),
@@ -40,9 +45,7 @@ def _linear_layers(net: nn.Sequential) -> list[Layer]:
 
 
 def _ensemble_layers(weights: nn.ParameterList, biases: nn.ParameterList) -> list[Layer]:
-    for p in (*weights, *biases):
-        if p.grad is None:
-            p.grad = torch.zeros_like(p)
+    _with_gradients((*weights, *biases))
     return [(w, b, w.grad, b.grad) for w, b in zip(weights, biases)]
 
 
