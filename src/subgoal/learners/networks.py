@@ -146,7 +146,7 @@ class Encoder:
 def _index(ids, device: torch.device) -> torch.Tensor:
     if isinstance(ids, torch.Tensor):
         return ids.to(device)
-    return torch.from_numpy(np.ascontiguousarray(ids, dtype=np.int64)).to(device)
+    return on_device(np.ascontiguousarray(ids, dtype=np.int64), device)
 
 
 def on_device(array: np.ndarray, device: torch.device) -> torch.Tensor:
