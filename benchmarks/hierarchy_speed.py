@@ -53,9 +53,11 @@ def median_ms(fn, repeats: int) -> float:
 def profile_updates(algo, episodes: int = 20) -> None:
     from torch.profiler import ProfilerActivity, profile
 
+    high, low = algo.learners.high, algo.learners.low
+
     def one_after_the_other():
-        algo.high.update()
-        algo.low.update()
+        high.update()
+        low.update()
 
     with profile(activities=[ProfilerActivity.CPU]) as prof:
         for _ in range(episodes):
@@ -64,9 +66,9 @@ def profile_updates(algo, episodes: int = 20) -> None:
     pool = ThreadPoolExecutor(1, initializer=torch.set_num_threads, initargs=(1,))
 
     def in_two_threads():
-        low = pool.submit(algo.low.update)
-        algo.high.update()
-        low.result()
+        low_steps = pool.submit(low.update)
+        high.update()
+        low_steps.result()
 
     seq, par = median_ms(one_after_the_other, episodes), median_ms(in_two_threads, episodes)
     print(f"updates of one episode: {seq:.1f} ms one after the other, {par:.1f} ms in two threads ({seq / par:.2f}x)\n")
@@ -89,10 +91,12 @@ def main() -> None:
     if args.ops:
         profile_updates(algo)
     parts: dict[str, float] = defaultdict(float)
-    algo.run_episode = timed(parts, "episode (acting, proposals, low runs)", algo.run_episode)
-    algo.end_of_episode = timed(parts, "relabelling (vicinity, Monte Carlo, HER)", algo.end_of_episode)
-    algo.low.update_async = timed(parts, "low DDQN updates (5 x batch 256)", algo.low.update_async)
-    algo.high.update = timed(parts, "high SAC updates (5 critic, actor/V per policy_every)", algo.high.update)
+    learners = algo.learners
+    algo.runner.run = timed(parts, "episode (acting, proposals, low runs)", algo.runner.run)
+    learners.store = timed(parts, "relabelling (Monte Carlo, HER)", learners.store)
+    algo.proposer.observe = timed(parts, "proposer's memory (vicinity, allowed goals)", algo.proposer.observe)
+    learners.low.update_async = timed(parts, "low DDQN updates (5 x batch 256)", learners.low.update_async)
+    learners.high.update = timed(parts, "high SAC updates (5 critic, actor/V per policy_every)", learners.high.update)
     steps = 0
     tic = time.perf_counter()
     for ep in range(args.warmup, args.warmup + args.episodes):

@@ -80,3 +80,44 @@ def test_overrides_merge_dotted_keys_and_nested_dicts_at_every_depth():
     given = {"agent": {"q": {"hidden": [8]}}, "agent.q.lr": 0.1, "agent.high.alpha": 0.5}
     assert _nested(given) == {"agent": {"q": {"hidden": [8], "lr": 0.1}, "high": {"alpha": 0.5}}}
     assert given["agent"] == {"q": {"hidden": [8]}}  # the caller's dicts are left as they were
+
+
+def test_an_agent_of_new_parts_trains_by_name(tmp_path, monkeypatch):
+    """The parts compose: RCVL's goal stack and learners with a proposer of one's own, registered
+    and trained through the front door like a built-in algorithm."""
+    import subgoal.algorithms
+    from subgoal.algorithms.goal_stack import GoalStackRunner
+    from subgoal.algorithms.hierarchical import HierarchicalAgent
+    from subgoal.algorithms.proposers import actor_proposal
+    from subgoal.algorithms.rcvl import RCVLConfig, VicinityProposer
+    from subgoal.worlds.core import N_DIRS
+
+    class FirstCandidate(VicinityProposer):
+        """The vicinity's lowest pose id off the current cell, however it is valued."""
+
+        def propose(self, state, target, ctx):
+            candidates = self.vicinity.candidates(int(self.world.goal_cell(target)))
+            candidates = candidates[candidates // N_DIRS != state // N_DIRS]
+            if len(candidates) == 0:
+                return actor_proposal(self.high, state, target, ctx, lambda sg: sg < 0)
+            self.used += 1
+            return int(candidates[0]), int(self.high.grid_ids(candidates[:1])[0])
+
+    class FirstCandidateAgent(HierarchicalAgent):
+        name = "rcvl-first"
+
+        def __init__(self, world, cfg, seed):
+            super().__init__(world, cfg, seed)
+            self.compose(FirstCandidate(world, self.learners.high, self.learners.low, cfg), GoalStackRunner)
+            self.proposer.used = 0
+
+    monkeypatch.setattr(subgoal.algorithms, "ALGORITHMS", dict(subgoal.algorithms.ALGORITHMS))  # undone afterwards
+    subgoal.register_algorithm("rcvl-first", FirstCandidateAgent, RCVLConfig, "RCVL's parts, the first candidate")
+    with pytest.raises(ValueError, match="already registered"):
+        subgoal.register_algorithm("rcvl", FirstCandidateAgent, RCVLConfig, "taken")
+    run = subgoal.train("rcvl-first", "FourRooms-5x5", episodes=60, out=tmp_path / "first", **SMALL)
+    assert run.config.algo == "rcvl-first" and run.test["episodes_trained"] == 60
+    agent = run._trainer.algo  # as loaded from the run's checkpoint, its vicinity memory with it
+    assert isinstance(agent, FirstCandidateAgent) and agent.proposer.vicinity.mean_size() > 0
+    assert np.isfinite(run.evaluate(episodes=20)["success_rate"]) and agent.proposer.used > 0
+    assert subgoal.load(tmp_path / "first").episodes_trained == 60

@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from subgoal.algorithms.rcvl import RCVL, PreliminaryConfig, RCVLConfig
-from subgoal.hierarchy.low_run import run_low
+from subgoal.algorithms.rcvl import RCVL, PreliminaryConfig, RCVLConfig, value_estimated_targets
+from subgoal.hierarchy.episode import EpisodeContext
+from subgoal.hierarchy.low_run import LowLevel
 from subgoal.hierarchy.reachability import ReachabilityIndex
 from subgoal.hierarchy.relabel import mc_tuples
 from subgoal.hierarchy.vicinity import VicinityMemory
@@ -95,21 +96,20 @@ class OptimalLow:
 
 def test_low_run_budget_forward_and_steps():
     world = World(resolve_layout("Empty-15x15"))
-    goal_of = world.goal_of_pose(np.arange(world.n_poses)).tolist()
     low = OptimalLow(world)
     start, far = world.pose_id(0, 0, 0), world.pose_id(14, 14, 0)
-    run = run_low(world, low, start, far, 4, "forward", 120, 0.0, None, goal_of)
+    run = LowLevel(world, low, 4, "forward").run(start, far, 120)
     assert run.actions.count(FORWARD) <= 4 and len(run.actions) <= 8 and not run.achieved
     assert run.actions.count(FORWARD) == 4 or len(run.actions) == 8
-    run = run_low(world, low, start, far, 4, "steps", 120, 0.0, None, goal_of)
+    run = LowLevel(world, low, 4, "steps").run(start, far, 120)
     assert len(run.actions) == 4
     spinner = type("Spin", (), {"act": lambda self, p, g: TURN_LEFT})()  # never moves: stops at 2 H_l actions
-    run = run_low(world, spinner, start, far, 4, "forward", 120, 0.0, None, goal_of)
+    run = LowLevel(world, spinner, 4, "forward").run(start, far, 120)
     assert len(run.actions) == 8 and run.poses[-1] == world.pose_id(0, 0, 0)
     near = world.pose_id(2, 0, 0)
-    run = run_low(world, low, start, near, 4, "forward", 120, 0.0, None, goal_of)
+    run = LowLevel(world, low, 4, "forward").run(start, near, 120)
     assert run.achieved and len(run.actions) == 2  # stops on arrival
-    run = run_low(world, low, start, far, 4, "forward", 3, 0.0, None, goal_of)
+    run = LowLevel(world, low, 4, "forward").run(start, far, 3)
     assert len(run.actions) == 3  # the episode's steps left
 
 
@@ -120,23 +120,23 @@ def make_rcvl(world_name="Empty-15x15", **kw):
 
 def test_goal_stack_pops_in_order_and_penalises_illegal_proposals():
     algo, world = make_rcvl()
-    algo.low.act = OptimalLow(world).act
+    algo.learners.low.act = OptimalLow(world).act
     start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
     sg1, sg2 = world.pose_id(8, 0, 0), world.pose_id(4, 0, 0)
     script = iter([(start, -1), (sg1, -1), (sg2, -1)])  # first an illegal one (the current cell)
 
-    def propose(state, target, train, memo):
+    def propose(state, target, ctx):
         subgoal, _ = next(script)
-        return subgoal, int(algo.high.grid_ids([subgoal])[0])
+        return subgoal, int(algo.learners.high.grid_ids([subgoal])[0])
 
-    algo.propose = propose
+    algo.proposer.propose = propose
     for a, b in ((start, sg2), (sg2, sg1), (sg1, goal)):  # each leg known reachable
-        algo.reachable.add_run([a, b])
-    algo.reachable.bits[start, goal >> 3] = 0
-    algo.reachable.bits[start, sg1 >> 3] = 0
-    rec = algo.run_episode(start, goal, eps=0.0, train=True, record_frames=True)
+        algo.learners.reachable.add_run([a, b])
+    algo.learners.reachable.bits[start, goal >> 3] = 0
+    algo.learners.reachable.bits[start, sg1 >> 3] = 0
+    rec = algo.runner.run(start, goal, eps=0.0, train=True, record_frames=True)
     assert rec.success and rec.proposals == 3
-    assert rec.penalties == [(start, int(algo.high.grid_ids([start])[0]), goal)]
+    assert rec.penalties == [(start, int(algo.learners.high.grid_ids([start])[0]), goal)]
     stacks = [tuple(st) for _, st in rec.frames]
     assert stacks[0] == () and (goal, sg1) in stacks and stacks[-1] == ()
     assert rec.chains[0].states == [start, sg2, sg1, goal]  # the high-level states
@@ -149,29 +149,30 @@ def test_subgoal_choice_takes_the_best_candidate_and_falls_back():
     target = world.pose_id(10, 10, 0)
     cands = [world.pose_id(9, 10, 0), world.pose_id(10, 9, 1), world.pose_id(8, 8, 2)]
     for c in cands:
-        algo.vicinity.members[world.cell_index(10, 10), c] = True
+        algo.proposer.vicinity.members[world.cell_index(10, 10), c] = True
     scores = {cands[0]: -3.0, cands[1]: -1.5, cands[2]: -2.0}
-    algo.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
+    algo.learners.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
     state = world.pose_id(0, 0, 0)
-    assert algo.propose(state, target, train=True, memo=algo.episode_memo([target]))[0] == cands[1]
+    assert algo.proposer.propose(state, target, EpisodeContext(True, [target]))[0] == cands[1]
     calls = []
     answers = iter([(-1, 5), (7, 0)])
-    algo.high.propose = lambda s, g, deterministic, noise=None: calls.append((deterministic, noise)) or next(answers)
-    memo = algo.episode_memo([world.pose_id(3, 3, 0)], np.random.default_rng(0))
-    assert algo.propose(state, world.pose_id(3, 3, 0), train=False, memo=memo) == (-1, 5)
-    assert algo.propose(state, world.pose_id(3, 3, 0), train=False, memo=memo) == (7, 0)
+    algo.learners.high.propose = lambda s, g, deterministic, noise=None: (
+        calls.append((deterministic, noise)) or next(answers)
+    )
+    ctx = EpisodeContext(False, [world.pose_id(3, 3, 0)], np.random.default_rng(0))
+    assert algo.proposer.propose(state, world.pose_id(3, 3, 0), ctx) == (-1, 5)
+    assert algo.proposer.propose(state, world.pose_id(3, 3, 0), ctx) == (7, 0)
     assert calls[0] == (True, None)  # deterministic fallback at test time
     assert calls[1][0] and calls[1][1] is not None  # after a wall, a perturbed one
     on_cell = world.pose_id(10, 9, 3)  # the current state's cell is never proposed
-    assert algo.propose(on_cell, target, train=True, memo=algo.episode_memo([target]))[0] == cands[2]
+    assert algo.proposer.propose(on_cell, target, EpisodeContext(True, [target]))[0] == cands[2]
     # nor a candidate on the cell of a stack entry (exclude_stack), nor one a stuck run failed towards
-    memo = algo.episode_memo([target, cands[1]])
-    assert algo.propose(state, target, train=True, memo=memo)[0] == cands[2]
-    memo = algo.episode_memo([target])
-    memo["avoid"].add((state, cands[1] // N_DIRS))
-    assert algo.propose(state, target, train=True, memo=memo)[0] == cands[2]
+    assert algo.proposer.propose(state, target, EpisodeContext(True, [target, cands[1]]))[0] == cands[2]
+    ctx = EpisodeContext(True, [target])
+    ctx.avoid.add((state, cands[1] // N_DIRS))
+    assert algo.proposer.propose(state, target, ctx)[0] == cands[2]
     algo.cfg.exclude_stack = False
-    assert algo.propose(state, target, train=True, memo=algo.episode_memo([target, cands[1]]))[0] == cands[1]
+    assert algo.proposer.propose(state, target, EpisodeContext(True, [target, cands[1]]))[0] == cands[1]
 
 
 @pytest.mark.parametrize(
@@ -184,40 +185,40 @@ def test_step_tiebreak_prefers_the_shorter_walk_among_near_best_candidates(mode,
     target = world.pose_id(10, 10, 0)
     cands = [world.pose_id(9, 10, 0), world.pose_id(10, 9, 1), world.pose_id(8, 8, 2)]
     for c in cands:
-        algo.vicinity.members[world.cell_index(10, 10), c] = True
+        algo.proposer.vicinity.members[world.cell_index(10, 10), c] = True
     scores = {cands[0]: -3.0, cands[1]: -1.5, cands[2]: -2.0}  # cands[2] is half a run behind the best
-    algo.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
+    algo.learners.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
     legs = {cands[0]: 1.0, cands[1]: 9.0, cands[2]: 4.0}  # but the shortest walk by the low level's values
-    algo.low.expected_steps = lambda poses, goals: np.array(
+    algo.learners.low.expected_steps = lambda poses, goals: np.array(
         [legs[int(p)] if int(g) == target else legs[int(g)] for p, g in zip(poses, goals)]
     )
     state = world.pose_id(0, 0, 0)
     for train, pick in zip((True, False), picks):
-        memo = algo.episode_memo([target], None if train else np.random.default_rng(0))
-        assert algo.propose(state, target, train=train, memo=memo)[0] == cands[pick]
+        ctx = EpisodeContext(train, [target], None if train else np.random.default_rng(0))
+        assert algo.proposer.propose(state, target, ctx)[0] == cands[pick]
 
 
 def test_expected_steps_reads_the_low_value_as_steps():
     algo, world = make_rcvl()
     for gamma, d in ((1.0, np.array([1.0, 2.0, 7.0])), (0.9, np.array([1.0, 3.0, 12.0]))):
-        algo.low.cfg.gamma = gamma
+        algo.learners.low.cfg.gamma = gamma
         value = -(1 - gamma ** (d - 1)) / (1 - gamma) if gamma < 1 else -(d - 1)  # -1 a step, 0 arriving
-        algo.low._numpy_q = lambda poses, goals, v=value: np.stack([v - 1, v, v - 2], axis=1)
-        np.testing.assert_allclose(algo.low.expected_steps([0, 1, 2], [3, 4, 5]), d, rtol=1e-6)
+        algo.learners.low._numpy_q = lambda poses, goals, v=value: np.stack([v - 1, v, v - 2], axis=1)
+        np.testing.assert_allclose(algo.learners.low.expected_steps([0, 1, 2], [3, 4, 5]), d, rtol=1e-6)
 
 
 def test_shortcut_drops_the_subgoals_above_the_deepest_entry_reachable_now():
     algo, world = make_rcvl()
     s, g, a, b, c = (world.pose_id(x, 0, 0) for x in (0, 12, 9, 6, 3))
-    algo.reachable.add_run([s, a])
+    algo.learners.reachable.add_run([s, a])
     stack = [g, a, b, c]
-    algo._take_shortcut(s, stack, algo.episode_memo(stack))
+    algo.runner.take_shortcut(s, EpisodeContext(True, stack))
     assert stack == [g, a]
-    algo.reachable.add_run([s, g])
+    algo.learners.reachable.add_run([s, g])
     stack = [g, a, b, c]
-    memo = algo.episode_memo(stack)
-    memo["avoid"].add((s, g // N_DIRS))  # a greedy run from s went nowhere towards g: not a shortcut
-    algo._take_shortcut(s, stack, memo)
+    ctx = EpisodeContext(False, stack)
+    ctx.avoid.add((s, g // N_DIRS))  # a greedy run from s went nowhere towards g: not a shortcut
+    algo.runner.take_shortcut(s, ctx)
     assert stack == [g, a]
 
 
@@ -226,14 +227,14 @@ def test_shortcut_drops_the_subgoals_above_the_deepest_entry_reachable_now():
 )
 def test_shortcut_modes_say_when_it_is_taken(mode, calls):
     algo, world = make_rcvl(shortcut=mode)
-    algo.low.act = OptimalLow(world).act
+    algo.learners.low.act = OptimalLow(world).act
     start, goal = world.pose_id(0, 0, 0), world.pose_id(3, 0, 0)
-    algo.reachable.add_run([start, goal])
+    algo.learners.reachable.add_run([start, goal])
     seen = []
-    algo._take_shortcut = lambda state, stack, memo: seen.append(memo["rng"] is None)
+    algo.runner.take_shortcut = lambda state, ctx: seen.append(ctx.train)
     for train in (True, False):
-        algo.run_episode(start, goal, eps=0.0, train=train, test_rng=None if train else np.random.default_rng(0))
-    assert seen == calls  # True: a training episode (no evaluation stream), False: a test episode
+        algo.runner.run(start, goal, eps=0.0, train=train, test_rng=None if train else np.random.default_rng(0))
+    assert seen == calls  # True: a training episode, False: a test episode
 
 
 @pytest.mark.parametrize("retry", [False, True], ids=["thesis", "retry_stuck"])
@@ -241,11 +242,13 @@ def test_a_stuck_test_run_fails_or_goes_round_its_target(retry):
     algo, world = make_rcvl(retry_stuck=retry)
     optimal = OptimalLow(world)
     start, goal, detour = world.pose_id(0, 0, 0), world.pose_id(3, 0, 0), world.pose_id(1, 1, 0)
-    algo.low.act = lambda pose, target: TURN_LEFT if (pose, target) == (start, goal) else optimal.act(pose, target)
+    algo.learners.low.act = lambda pose, target: (
+        TURN_LEFT if (pose, target) == (start, goal) else optimal.act(pose, target)
+    )
     for a, b in ((start, goal), (start, detour), (detour, goal)):
-        algo.reachable.add_run([a, b])
-    algo.vicinity.members[goal // N_DIRS, detour] = True
-    rec = algo.run_episode(start, goal, eps=0.0, train=False, test_rng=np.random.default_rng(0))
+        algo.learners.reachable.add_run([a, b])
+    algo.proposer.vicinity.members[goal // N_DIRS, detour] = True
+    rec = algo.runner.run(start, goal, eps=0.0, train=False, test_rng=np.random.default_rng(0))
     if retry:
         assert rec.success and rec.proposals == 1 and rec.solution[0] == rec.solution[1] == start
     else:
@@ -259,9 +262,9 @@ def test_preliminary_acquisition_round_and_flat_shapes():
             preliminary=PreliminaryConfig(samples=1, repetitions=4, flat=flat, low_learning=False),
             epsilon=EpsilonConfig(eps_max=0.0, eps_min=0.0),
         )
-        algo.low.act = OptimalLow(world).act
+        algo.learners.low.act = OptimalLow(world).act
         seen = []
-        algo.vicinity.add_solution = lambda sol, r, sym, seen=seen: seen.append(list(sol))
+        algo.proposer.vicinity.add_solution = lambda sol, r, sym, seen=seen: seen.append(list(sol))
         start, goal = world.sample_start_goal(np.random.default_rng(np.random.SeedSequence(0).spawn(4)[0]))
         steps = algo.prepare()
         (solution,) = seen
@@ -289,22 +292,23 @@ def test_mc_step_costs_count_primitive_steps():
 def test_value_estimation_targets_replace_returns_where_the_critic_rates_the_detour_higher():
     algo, world = make_rcvl(value_estimation=True)
     tuples = mc_tuples([1, 2, 3], "thesis")  # (1,2,2), (2,3,3), (1,2,3): returns -1, -1, -2
-    algo.high.q_values = lambda s, a, g, which: np.array([-0.5, -3.0, -0.2])
-    algo.high.state_value = lambda s, g: np.array([-1.0, -1.0, 0.0])
+    algo.learners.high.q_values = lambda s, a, g, which: np.array([-0.5, -3.0, -0.2])
+    algo.learners.high.state_value = lambda s, g: np.array([-1.0, -1.0, 0.0])
     # tuple 0: V < Q -> Q; tuples 1 and 2: V > Q -> the return
-    assert algo.high_rewards(tuples).tolist() == pytest.approx([-0.5, -1.0, -2.0])
+    assert value_estimated_targets(algo.learners.high, tuples, "min").tolist() == pytest.approx([-0.5, -1.0, -2.0])
+    assert algo.learners.high_targets(algo.learners.high, tuples).tolist() == pytest.approx([-0.5, -1.0, -2.0])
     plain, _ = make_rcvl()
-    assert plain.high_rewards(tuples).tolist() == [-1.0, -1.0, -2.0]
+    assert plain.learners.high_targets is None  # the Monte-Carlo returns themselves
 
 
 @pytest.mark.parametrize("match,steps", [("pose", 20), ("cell", 12)])
 def test_subgoals_reached_by_pose_or_by_cell(match, steps):
     algo, world = make_rcvl(subgoal_match=match, shortcut="never")
-    algo.low.act = OptimalLow(world).act
+    algo.learners.low.act = OptimalLow(world).act
     start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
     sg1, sg2 = world.pose_id(8, 0, 2), world.pose_id(4, 0, 2)  # waypoints facing the wrong way
     script = iter([sg1, sg2])
-    algo.propose = lambda s, t, train, memo: (lambda x: (x, int(algo.high.grid_ids([x])[0])))(next(script))
+    algo.proposer.propose = lambda s, t, ctx: (lambda x: (x, int(algo.learners.high.grid_ids([x])[0])))(next(script))
     # by pose a run stops after its 4th forward move, before the turns: another run turns round
     for a, b in (
         (start, sg2),
@@ -315,8 +319,8 @@ def test_subgoals_reached_by_pose_or_by_cell(match, steps):
         (world.pose_id(4, 0, 0), sg1),
         (world.pose_id(8, 0, 0), goal),
     ):
-        algo.reachable.add_run([a, b])
-    algo.reachable.bits[start, goal >> 3] = 0
-    algo.reachable.bits[start, sg1 >> 3] = 0
-    rec = algo.run_episode(start, goal, eps=0.0, train=False)
+        algo.learners.reachable.add_run([a, b])
+    algo.learners.reachable.bits[start, goal >> 3] = 0
+    algo.learners.reachable.bits[start, sg1 >> 3] = 0
+    rec = algo.runner.run(start, goal, eps=0.0, train=False)
     assert rec.success and rec.steps == steps  # by cell: no turning round at the waypoints

@@ -157,8 +157,9 @@ def test_the_learners_run_on_the_device_they_are_given_and_refuse_one_the_machin
     algo = build_algorithm("rcvl", World(resolve_layout("FourRooms-10x10")), cfg.agent, 0)
     for episode in range(3):  # acting, relabelling and both learners' steps through the device path
         algo.train_episode(episode)
-    assert algo.low.gradient_steps > 0 and algo.high.gradient_steps > 0
-    assert {p.device.type for p in (*algo.low.q.parameters(), *algo.high.critics.parameters())} == {"cpu"}
+    low, high = algo.learners.low, algo.learners.high
+    assert low.gradient_steps > 0 and high.gradient_steps > 0
+    assert {p.device.type for p in (*low.q.parameters(), *high.critics.parameters())} == {"cpu"}
 
     missing = next(d for d in ("cuda", "mps", "xpu") if not getattr(torch, d).is_available())
     for device, message in ((missing, f"no {missing} device"), ("toaster", "must name a torch device")):

@@ -14,18 +14,18 @@ from subgoal.worlds import World, resolve_layout
 def scripted(levelled: bool):
     world = World(resolve_layout("Empty-15x15"))
     algo = RCRL(world, RCRLConfig(levelled=levelled), seed=0)
-    algo.low.act = OptimalLow(world).act
+    algo.learners.low.act = OptimalLow(world).act
     s1, s3, s2, g = (world.pose_id(x, 0, 0) for x in (0, 4, 8, 12))
     for a, b in ((s2, g), (s3, s2), (s1, s3)):  # the legs one low run can make
-        algo.reachable.add_run([a, b])
-    algo.allowed[:] = True
+        algo.learners.reachable.add_run([a, b])
+    algo.proposer.allowed[:] = True
     script = iter([s2, s3])
 
-    def propose(state, target, train, memo):
+    def propose(state, target, ctx):
         subgoal = next(script)
-        return subgoal, int(algo.high.grid_ids([subgoal])[0])
+        return subgoal, int(algo.learners.high.grid_ids([subgoal])[0])
 
-    algo.propose = propose
+    algo.proposer.propose = propose
     return algo, world, (s1, s3, s2, g)
 
 
@@ -40,7 +40,7 @@ def distinct(seq):
 @pytest.mark.parametrize("levelled", [False, True])
 def test_starting_states_list_follows_algorithm_3(levelled):
     algo, world, (s1, s3, s2, g) = scripted(levelled)
-    rec = algo.run_episode(s1, g, eps=0.0, train=True, record_frames=True)
+    rec = algo.runner.run(s1, g, eps=0.0, train=True, record_frames=True)
     assert rec.success and rec.proposals == 2 and rec.steps == 12
     # starting_states_list without its last element (the episode start), step by step:
     # insert s2 -> solve s2..g, pop g -> insert s3 -> solve s3..s2, pop s2 -> solve s1..s3 -> [s1]
@@ -53,13 +53,13 @@ def test_starting_states_list_follows_algorithm_3(levelled):
 
 def test_levelled_chains_are_continuous_and_the_plain_ones_are_not():
     algo, _, (s1, s3, s2, g) = scripted(levelled=True)
-    rec = algo.run_episode(s1, g, eps=0.0, train=True)
+    rec = algo.runner.run(s1, g, eps=0.0, train=True)
     chains = sorted((c.states, c.starts) for c in rec.chains)
     assert chains == sorted([([s2, g], [s2]), ([s3, s2], [s3]), ([s1, s3], [s1])])
     for c in rec.chains:  # every run starts where the previous one of its level ended
         assert c.starts == c.states[:-1]
     plain, _, _ = scripted(levelled=False)
-    rec = plain.run_episode(s1, g, eps=0.0, train=True)
+    rec = plain.runner.run(s1, g, eps=0.0, train=True)
     # rolled out at the second proposal, then at the end: the second accumulation spans a fold-back
     assert [(c.states, c.starts) for c in rec.chains] == [([s2, g], [s2]), ([s3, s2, s3], [s3, s1])]
 
@@ -68,12 +68,13 @@ def test_experience_is_never_carried_into_the_next_episode():
     world = World(resolve_layout("Empty-5x5"))
     algo = RCRL(world, RCRLConfig(), seed=1)
     for episode in range(30):
-        size_before = len(algo.low.buffer)
+        size_before = len(algo.learners.low.buffer)
         start, goal = world.sample_start_goal(algo.rngs["episodes"])
-        rec = algo.run_episode(start, goal, algo.cfg.epsilon(episode), train=True)
-        algo.end_of_episode(rec)
+        rec = algo.runner.run(start, goal, algo.cfg.epsilon(episode), train=True)
+        algo.learners.store(rec)
+        algo.proposer.observe(rec)
         assert len(rec.low_states) == rec.steps  # this episode's transitions, all of them
-        stored = len(algo.low.buffer) - size_before
+        stored = len(algo.learners.low.buffer) - size_before
         assert rec.steps <= stored <= 2 * rec.steps  # each once, plus at most one hindsight copy
         visited = set(rec.low_states) | set(rec.low_next)  # run starts (proposals too) and ends
         for chain in rec.chains:  # high-level steps of this episode only
@@ -101,14 +102,14 @@ def test_real_runs_keep_continuous_chains_only_when_levelled(tmp_path):
         sets = [item for item in FAST if "=" in item] + ["protocol.episodes=100"]
         cfg = resolve_config("rcrl", preset=preset, env="Empty-5x5", overrides=parse_set(sets))
         trainer = Trainer.create(cfg, tmp_path / preset, quiet=True)
-        chains, run_episode = [], trainer.algo.run_episode
+        chains, run = [], trainer.algo.runner.run
 
-        def recording(*args, run_episode=run_episode, chains=chains, **kwargs):
-            record = run_episode(*args, **kwargs)
+        def recording(*args, run=run, chains=chains, **kwargs):
+            record = run(*args, **kwargs)
             chains.extend(record.chains)
             return record
 
-        trainer.algo.run_episode = recording
+        trainer.algo.runner.run = recording
         assert trainer.train()["episodes_trained"] == 100
         assert chains
         broken[preset] = sum(c.starts is not None and c.starts != c.states[:-1] for c in chains)
@@ -121,7 +122,7 @@ def test_path_pictures_tell_moves_by_hand_from_steps():
     draws those moves apart and counts only the steps the episode took."""
     algo, world, _ = scripted(levelled=False)
     start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
-    record = algo.run_episode(start, goal, 0.0, train=False, record_frames=True)
+    record = algo.runner.run(start, goal, 0.0, train=False, record_frames=True)
     poses = [p for p, _ in record.frames]
     moved = moved_by_hand(world, poses)
     assert record.success and moved.sum() >= 2

@@ -69,7 +69,7 @@ def test_state_goes_in_and_out_of_the_update_process():
             algo.train_episode(e)
         state = copy.deepcopy(algo.state_dict())  # a state dict holds the live tensors
         steps = state["learners"]["low"]["optimizer"]["state"][0]["step"]
-        assert float(steps) == algo.low.gradient_steps > 0
+        assert float(steps) == algo.learners.low.gradient_steps > 0
         twin = _trained_rcvl(0)
         twin.start_update_process(1)
         twin.load_state_dict(state)
@@ -77,11 +77,11 @@ def test_state_goes_in_and_out_of_the_update_process():
         for agent in (algo, twin):
             torch.set_rng_state(state["torch_rng"])
             agent.train_episode(10)
-        assert torch.equal(algo.low.q[0].weight, twin.low.q[0].weight)
+        assert torch.equal(algo.learners.low.q[0].weight, twin.learners.low.q[0].weight)
         twin.close()
         twin.load_state_dict(state)
         twin.train_episode(10)  # in this process now, from the same state: the same step
-        assert torch.equal(algo.low.q[0].weight, twin.low.q[0].weight)
+        assert torch.equal(algo.learners.low.q[0].weight, twin.learners.low.q[0].weight)
     finally:
         algo.close()
 
@@ -89,13 +89,13 @@ def test_state_goes_in_and_out_of_the_update_process():
 def test_a_dead_update_process_is_reported_not_hidden():
     algo = _trained_rcvl(3)
     algo.start_update_process(1)
-    algo.low._runner._process.kill()
-    algo.low._runner._process.join()
+    algo.learners.low._runner._process.kill()
+    algo.learners.low._runner._process.join()
     with pytest.raises(UpdateProcessError, match="update process stopped"):
         algo.train_episode(3)
     algo.close()  # does not raise a second time ...
     with pytest.raises(UpdateProcessError):  # ... and never falls back to stale optimiser state
-        algo.low.update()
+        algo.learners.low.update()
 
 
 def test_update_process_needs_a_hierarchy(tmp_path, capsys):

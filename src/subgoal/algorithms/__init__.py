@@ -104,6 +104,29 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
 }
 
 
+def register_algorithm(
+    name: str,
+    cls: type[Algorithm],
+    config: Callable[[], Any],
+    summary: str,
+    presets: dict[str, dict[str, Any]] | None = None,
+) -> None:
+    """Make an algorithm of your own trainable by name in this process (``subgoal.train``,
+    ``subgoal.load``, the CLI's ``main``); study workers and a later process see it once the
+    module that registers it is imported there.
+
+    Args:
+        name: Its ``--algo`` name; the built-in names are taken.
+        cls: An ``Algorithm`` taking ``(world, cfg, seed)``, e.g. a ``HierarchicalAgent`` of new parts.
+        config: Builds its default configuration dataclass.
+        summary: One line for the listings.
+        presets: Named dotted overrides beside ``default``.
+    """
+    if name in ALGORITHMS:
+        raise ValueError(f"algorithm {name!r} is already registered")
+    ALGORITHMS[name] = AlgorithmEntry(cls, config, {"default": {}, **(presets or {})}, summary)
+
+
 def algorithm_entry(name: str) -> AlgorithmEntry:
     if name not in ALGORITHMS:
         raise ValueError(f"unknown algorithm {name!r}; choose one of {', '.join(ALGORITHMS)}")

@@ -1,19 +1,19 @@
 """LRGP, the thesis's hierarchical baseline (Palliser Sans 2021; thesis §4.1, Table 5.5).
 
-The goal-stack hierarchy of ``goal_stack.py`` with the SAC actor as the proposer
-and the set of *allowed* (visited) goals of ``actor_proposals.py``: a proposal
-that is not allowed, or lies on the cell of the state or target, is penalised
-with -H_h during training; at test time a refused proposal makes the next one
-noisy.
+The goal-stack episode of Algorithm 4 (``goal_stack.py``) with the SAC actor as the proposer
+and the set of *allowed* (visited) goals (``proposers.ActorProposer``): a proposal that is not
+allowed, or lies on the cell of the state or target, is penalised with -H_h during training; at
+test time a refused proposal makes the next one noisy.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from subgoal.algorithms.actor_proposals import ActorProposals
-from subgoal.algorithms.goal_stack import HierarchyConfig
-from subgoal.worlds.core import GoalMode
+from subgoal.algorithms.goal_stack import GoalStackRunner
+from subgoal.algorithms.hierarchical import HierarchicalAgent, HierarchyConfig
+from subgoal.algorithms.proposers import ActorProposer
+from subgoal.worlds.core import GoalMode, World
 
 
 @dataclass
@@ -29,5 +29,11 @@ class LRGPConfig(HierarchyConfig):
     require_allowed: bool = True
 
 
-class LRGP(ActorProposals):
+class LRGP(HierarchicalAgent):
+    """LRGP: the goal stack of Algorithm 4 with the actor's proposals over the allowed goals."""
+
     name = "lrgp"
+
+    def __init__(self, world: World, cfg: LRGPConfig, seed: int):
+        super().__init__(world, cfg, seed)
+        self.compose(ActorProposer(world, self.learners.high, cfg.require_allowed), GoalStackRunner)

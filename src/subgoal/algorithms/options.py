@@ -17,6 +17,11 @@ from typing import Any, Literal
 DecisionMode = Literal["never", "test", "always"]  # when a decision option acts: never, in greedy episodes, always
 
 
+def acts_now(mode: DecisionMode, train: bool) -> bool:
+    """Whether a ``DecisionMode`` option acts in a training (or else greedy) episode."""
+    return mode == "always" or (mode == "test" and not train)
+
+
 def option(
     default: Any, *, test_time: bool = False, legacy: Any = dataclasses.MISSING, paper: Any = dataclasses.MISSING
 ) -> Any:

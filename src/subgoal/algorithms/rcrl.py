@@ -32,10 +32,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from subgoal.algorithms.actor_proposals import ActorProposals
 from subgoal.algorithms.base import PROPOSALS, STUCK, SUCCESS, TIMEOUT
-from subgoal.algorithms.goal_stack import EpisodeRecord, HierarchyConfig, HighChain
-from subgoal.hierarchy.low_run import LowLog, run_low
+from subgoal.algorithms.hierarchical import EpisodeRunner, HierarchicalAgent, HierarchyConfig
+from subgoal.algorithms.proposers import ActorProposer
+from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord, HighChain
+from subgoal.hierarchy.low_run import LowLog
+from subgoal.worlds.core import World
 
 
 @dataclass
@@ -64,23 +66,24 @@ class RCRLConfig(HierarchyConfig):
             raise ValueError("RCRL keeps a list of starting states, not a stack: shortcut and retry_stuck do not apply")
 
 
-class RCRL(ActorProposals):
-    name = "rcrl"
+class StartListRunner(EpisodeRunner):
+    """Algorithm 3's episodes: proposed starting states, the agent moved onto them by hand (the
+    world's manual positioning), the recursion folding back towards the episode's start. Of ``cfg``
+    it reads H_h, ``levelled`` and ``max_resample``."""
 
-    def _draw_start(self, css: int, cgs: int, train: bool, memo: dict, proposed: set) -> tuple[int, int]:
+    def _draw_start(self, css: int, cgs: int, ctx: EpisodeContext, proposed: set) -> tuple[int, int]:
         """A proposal off walls and off earlier proposals, drawn again at most ``max_resample`` times
         (sampled in training; at test the deterministic proposal with integer noise)."""
-        subgoal, action = self.propose(css, cgs, train, memo)
+        subgoal, action = self.proposer.propose(css, cgs, ctx)
         for _ in range(self.cfg.max_resample):
             if subgoal >= 0 and subgoal not in proposed:
                 break
-            memo["refused"] = True
-            subgoal, action = self.propose(css, cgs, train, memo)
+            ctx.refused = True
+            subgoal, action = self.proposer.propose(css, cgs, ctx)
         return subgoal, action
 
-    def run_episode(self, start, goal, eps, train, record_frames=False, test_rng=None) -> EpisodeRecord:
-        cfg, world = self.cfg, self.world
-        rng = self.rngs["explore"] if train else None
+    def run(self, start, goal, eps, train, record_frames=False, test_rng=None) -> EpisodeRecord:
+        cfg, world, rng = self.cfg, self.world, self.rng
         starts = [goal, start]  # l. 4: index 0 the current goal, index 1 the current start
         css, cgs = starts[1], starts[0]  # l. 5
         proposed = {start, goal}
@@ -92,7 +95,7 @@ class RCRL(ActorProposals):
         # recursion depth (levelled), or a single accumulation restarted at every proposal.
         levels: list[list[tuple[int, int, int, int]]] = [[]]
         frames = [(css, [])] if record_frames else None
-        memo: dict = {"rng": test_rng}
+        ctx = EpisodeContext(train=train, test_rng=test_rng)
         failure = SUCCESS
 
         def close(runs) -> None:
@@ -116,8 +119,8 @@ class RCRL(ActorProposals):
                 if proposals > cfg.high_horizon:  # l. 9-11
                     failure = PROPOSALS
                     break
-                new, action = self._draw_start(css, cgs, train, memo, proposed)  # l. 12
-                if train and not (self.is_legal(css, new, cgs, rng.random() < eps) and new not in proposed):
+                new, action = self._draw_start(css, cgs, ctx, proposed)  # l. 12
+                if train and not (self.proposer.is_legal(css, new, cgs, rng.random() < eps) and new not in proposed):
                     penalties.append((css, action, cgs))
                     continue
                 if new < 0:
@@ -132,18 +135,8 @@ class RCRL(ActorProposals):
                 css, cgs = starts[1], starts[0]  # l. 14: the agent is moved to css
                 moved_to(css)
                 continue
-            run = run_low(
-                world,
-                self.low,
-                css,
-                cgs,
-                cfg.low_horizon,
-                cfg.low_horizon_unit,
-                world.max_steps - log.steps,
-                eps if train else 0.0,
-                rng,
-                self._goal_of,
-            )  # l. 16-29
+            run = self.low.run(css, cgs, world.max_steps - log.steps, eps if train else 0.0, rng if train else None)
+            # l. 16-29
             before = log.steps
             log.add(run, cgs)
             if train:
@@ -190,3 +183,13 @@ class RCRL(ActorProposals):
             frames=frames,
             low_pieces=pieces,
         )
+
+
+class RCRL(HierarchicalAgent):
+    """RCRL: the list of starting states of Algorithm 3 with the actor's proposals over the allowed goals."""
+
+    name = "rcrl"
+
+    def __init__(self, world: World, cfg: RCRLConfig, seed: int):
+        super().__init__(world, cfg, seed)
+        self.compose(ActorProposer(world, self.learners.high, cfg.require_allowed), StartListRunner)

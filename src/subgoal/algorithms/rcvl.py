@@ -1,29 +1,33 @@
-"""RCVL, Reverse Curriculum Vicinity Learning (thesis §4.5, Algorithms 4-7).
+"""RCVL, Reverse Curriculum Vicinity Learning (thesis §4.5, Algorithms 4-7), top to bottom:
 
-The goal-stack hierarchy of ``goal_stack.py`` (Algorithm 4) with:
-
-- a vicinity memory: after every episode the high-level states join the
-  vicinity of the cells reached from them (Algorithm 5, ``VicinityMemory``);
-- subgoal choice by value (Algorithm 6): every state in the current target's
-  vicinity is scored by the high-level Q(s, candidate, target) in one batched
-  evaluation and the best is proposed; the SAC actor answers only when the
-  vicinity is empty (sampled in training, deterministic at test);
-- optional preliminary vicinity acquisition before training (Algorithm 7);
-- optional value-estimation targets for the high level (§4.5.4).
+- its configuration (Table A.2 and our options);
+- ``VicinityProposer``, Algorithm 6: every state in the current target's vicinity is scored
+  by the high-level Q(s, candidate, target) in one batched evaluation and the best is proposed;
+  the SAC actor answers only when the vicinity is empty; after every episode the high-level
+  states join the vicinity of the cells reached from them (Algorithm 5, ``VicinityMemory``);
+- ``acquire_vicinity``, Algorithm 7: preliminary vicinity acquisition before training;
+- ``value_estimated_targets``, §4.5.4's variant of the high level's targets;
+- ``RCVL``: the goal-stack episode of Algorithm 4 (``goal_stack.py``) with these parts.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
 
-from subgoal.algorithms.goal_stack import EpisodeRecord, GoalStackHierarchy, HierarchyConfig, SubgoalMatch, acts_now
-from subgoal.algorithms.options import DecisionMode, option
-from subgoal.hierarchy.low_run import LowLog, run_low
+from subgoal.algorithms.goal_stack import GoalStackRunner
+from subgoal.algorithms.hierarchical import HierarchicalAgent, HierarchyConfig, SubgoalMatch
+from subgoal.algorithms.options import DecisionMode, acts_now, option
+from subgoal.algorithms.proposers import actor_proposal, off_own_cells
+from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord
+from subgoal.hierarchy.learners import HierarchyLearners
+from subgoal.hierarchy.low_run import LowLevel, LowLog
 from subgoal.hierarchy.vicinity import VicinityMemory
-from subgoal.learners.sac import SACConfig
+from subgoal.learners.ddqn import GoalDDQN
+from subgoal.learners.sac import GoalSAC, SACConfig
 from subgoal.worlds.core import N_DIRS, World
 
 CandidateQ = Literal["min", "q1", "mean"]
@@ -120,29 +124,36 @@ class RCVLConfig(HierarchyConfig):
             raise ValueError("RCVL proposes 3-D states: goal_mode must be 'pose'")
 
 
-class RCVL(GoalStackHierarchy):
-    name = "rcvl"
+class VicinityProposer:
+    """Algorithm 6: the best-valued state of the target's vicinity, the actor when it is empty.
 
-    def __init__(self, world: World, cfg: RCVLConfig, seed: int):
-        super().__init__(world, cfg, seed)
+    Args:
+        world: The world.
+        high: The high-level SAC, whose critics score candidates.
+        low: The low-level DDQN, whose values the step tiebreak reads as steps.
+        cfg: RCVL's options.
+    """
+
+    def __init__(self, world: World, high: GoalSAC, low: GoalDDQN, cfg: RCVLConfig):
+        self.world, self.high, self.low, self.cfg = world, high, low, cfg
         self.vicinity = VicinityMemory(world)
 
-    # Algorithm 6 -----------------------------------------------------------------------
-    def propose(self, state, target, train, memo):
-        candidates = self.vicinity.candidates(self._cell(target))
-        excluded = {cell for s, cell in memo["avoid"] if s == state}
-        if self.cfg.exclude_current_cell:
+    def propose(self, state: int, target: int, ctx: EpisodeContext) -> tuple[int, int]:
+        cfg = self.cfg
+        candidates = self.vicinity.candidates(int(self.world.goal_cell(target)))
+        excluded = {cell for s, cell in ctx.avoid if s == state}
+        if cfg.exclude_current_cell:
             excluded.add(state // N_DIRS)
-        if self.cfg.exclude_stack:
-            excluded.update(self._cell(entry) for entry in memo["stack"])
+        if cfg.exclude_stack:
+            excluded.update(int(self.world.goal_cell(entry)) for entry in ctx.stack)
         if excluded and len(candidates):
             candidates = candidates[~np.isin(candidates // N_DIRS, list(excluded))]
         if len(candidates) == 0:  # an unknown vicinity: ask the actor; at test a wall proposal is not repeated
-            return self.actor_proposal(state, target, train, memo, lambda sg: sg < 0)
+            return actor_proposal(self.high, state, target, ctx, lambda sg: sg < 0)
         n = len(candidates)
-        q = self.high.q_values(np.full(n, state), candidates, np.full(n, target), self.cfg.candidate_q)
-        if acts_now(self.cfg.step_tiebreak, train):
-            near = candidates[q >= q.max() - self.cfg.step_tiebreak_margin]
+        q = self.high.q_values(np.full(n, state), candidates, np.full(n, target), cfg.candidate_q)
+        if acts_now(cfg.step_tiebreak, ctx.train):
+            near = candidates[q >= q.max() - cfg.step_tiebreak_margin]
             m = len(near)
             steps = self.low.expected_steps(np.full(m, state), near) + self.low.expected_steps(near, np.full(m, target))
             best = int(near[int(np.argmin(steps))])
@@ -150,60 +161,75 @@ class RCVL(GoalStackHierarchy):
             best = int(candidates[int(np.argmax(q))])  # ties: the lowest pose id
         return best, int(self.high.grid_ids([best])[0])
 
-    # Algorithm 4 l. 36 and §4.5.4 -------------------------------------------------------
-    def end_of_episode(self, record: EpisodeRecord) -> None:
+    def is_legal(self, state: int, subgoal: int, target: int, explore: bool) -> bool:
+        return off_own_cells(self.world, state, subgoal, target)
+
+    def observe(self, record: EpisodeRecord) -> None:
+        """Algorithm 4 l. 36 (Algorithm 5): the episode's solution into the vicinity memory."""
         self.vicinity.add_solution(record.solution, self.cfg.radius, self.cfg.symmetric)
-        super().end_of_episode(record)
 
-    def high_rewards(self, tuples):
-        if not self.cfg.value_estimation:
-            return tuples["reward"]
-        q = self.high.q_values(tuples["state"], tuples["action"], tuples["goal"], self.cfg.candidate_q)
-        v = self.high.state_value(tuples["state"], tuples["goal"])
-        return np.where(v < q, q, tuples["reward"]).astype(np.float32)
+    def diagnostics(self) -> dict[str, float]:
+        return {"vicinity_mean_size": self.vicinity.mean_size()}
 
-    # Algorithm 7 ---------------------------------------------------------------------------
-    def prepare(self) -> int:
-        """Preliminary vicinity acquisition; returns the environment steps it took."""
-        p, cfg, world = self.cfg.preliminary, self.cfg, self.world
-        rng = self.rngs["explore"]
-        env_steps = 0
-        for i in range(p.samples):
-            eps = cfg.epsilon(i)
-            s, g = world.sample_start_goal(self.rngs["episodes"])
-            solution, log = [s], LowLog()
-            for _ in range(p.repetitions):
-                run = run_low(
-                    world,
-                    self.low,
-                    s,
-                    g,
-                    cfg.low_horizon,
-                    cfg.low_horizon_unit,
-                    world.max_steps,
-                    eps,
-                    rng,
-                    self._goal_of,
-                )
-                self.reachable.add_run(run.poses)
-                log.add(run, g)
-                if not p.flat:
-                    g = s  # back and forth: the next run heads to where this one started
-                s = run.poses[-1]
-                solution.append(s)
-            self.vicinity.add_solution(solution, cfg.radius, cfg.symmetric)
-            self.store_low(log.states, log.actions, log.nexts, log.goals)
-            env_steps += log.steps
-            if p.low_learning:
-                self.low.update(p.low_updates)
-        return env_steps
+    def state_dict(self) -> dict:
+        return {"vicinity": self.vicinity.state_dict()}
 
-    def diagnostics(self):
-        return {**super().diagnostics(), "vicinity_mean_size": self.vicinity.mean_size()}
-
-    def learner_state(self):
-        return {**super().learner_state(), "vicinity": self.vicinity.state_dict()}
-
-    def load_learner_state(self, state):
-        super().load_learner_state(state)
+    def load_state_dict(self, state: dict) -> None:
         self.vicinity.load_state_dict(state["vicinity"])
+
+
+def acquire_vicinity(
+    cfg: RCVLConfig,
+    world: World,
+    low: LowLevel,
+    learners: HierarchyLearners,
+    vicinity: VicinityMemory,
+    rngs: dict[str, np.random.Generator],
+) -> int:
+    """Algorithm 7: ``samples`` tasks, each walked ``repetitions`` low runs (round: back and forth;
+    flat: always towards the goal), their ends into the vicinity memory and their transitions into
+    the low replay. Returns the environment steps it took."""
+    p = cfg.preliminary
+    rng = rngs["explore"]
+    env_steps = 0
+    for i in range(p.samples):
+        eps = cfg.epsilon(i)
+        s, g = world.sample_start_goal(rngs["episodes"])
+        solution, log = [s], LowLog()
+        for _ in range(p.repetitions):
+            run = low.run(s, g, world.max_steps, eps, rng)
+            learners.reachable.add_run(run.poses)
+            log.add(run, g)
+            if not p.flat:
+                g = s  # back and forth: the next run heads to where this one started
+            s = run.poses[-1]
+            solution.append(s)
+        vicinity.add_solution(solution, cfg.radius, cfg.symmetric)
+        learners.store_low(log.states, log.actions, log.nexts, log.goals)
+        env_steps += log.steps
+        if p.low_learning:
+            learners.low.update(p.low_updates)
+    return env_steps
+
+
+def value_estimated_targets(high: GoalSAC, tuples: dict[str, np.ndarray], which: CandidateQ) -> np.ndarray:
+    """§4.5.4: a tuple's target is Q(s, a, g) where the critic rates the detour above V(s, g), else
+    its Monte-Carlo return."""
+    q = high.q_values(tuples["state"], tuples["action"], tuples["goal"], which)
+    v = high.state_value(tuples["state"], tuples["goal"])
+    return np.where(v < q, q, tuples["reward"]).astype(np.float32)
+
+
+class RCVL(HierarchicalAgent):
+    """RCVL: the goal stack of Algorithm 4 with the vicinity proposer of Algorithm 6."""
+
+    name = "rcvl"
+
+    def __init__(self, world: World, cfg: RCVLConfig, seed: int):
+        targets = functools.partial(value_estimated_targets, which=cfg.candidate_q) if cfg.value_estimation else None
+        super().__init__(world, cfg, seed, high_targets=targets)
+        self.compose(VicinityProposer(world, self.learners.high, self.learners.low, cfg), GoalStackRunner)
+
+    def prepare(self) -> int:
+        """Preliminary vicinity acquisition (Algorithm 7); returns the environment steps it took."""
+        return acquire_vicinity(self.cfg, self.world, self.low_level, self.learners, self.proposer.vicinity, self.rngs)

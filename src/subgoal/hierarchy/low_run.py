@@ -8,7 +8,7 @@ from typing import Literal
 import numpy as np
 
 from subgoal.learners.ddqn import GoalDDQN
-from subgoal.worlds.core import FORWARD, N_ACTIONS, World
+from subgoal.worlds.core import FORWARD, N_ACTIONS, N_DIRS, World
 
 HorizonUnit = Literal["forward", "steps"]
 
@@ -46,49 +46,62 @@ class LowLog:
         self.goals += [target] * len(run.actions)
 
 
-def run_low(
-    world: World,
-    low: GoalDDQN,
-    start: int,
-    target: int,
-    horizon: int,
-    unit: HorizonUnit,
-    steps_left: int,
-    epsilon: float,
-    rng: np.random.Generator | None,
-    goal_of: list[int],
-    record: list | None = None,
-    target_key: int | None = None,
-) -> LowRun:
-    """Walk epsilon-greedily from ``start`` towards goal id ``target``.
+class LowLevel:
+    """The low-level policy bound to its world, learner and horizon: one ``run`` per low run
+    (Algorithm 4 l. 19-29).
 
-    The budget (thesis §4.3, original-code.md §2.0): with ``unit="forward"`` at
-    most ``horizon`` forward moves and ``2 * horizon`` actions, what "low horizon
-    4" meant in the original code; with ``unit="steps"`` at most ``horizon``
-    primitive actions, as the thesis's pseudo-code words it. The run also ends
-    when the target is reached or the episode's ``steps_left`` are spent.
-    Arrival means ``goal_of[pose] == target_key`` (default: the target itself), so
-    a caller can accept any pose on the target's cell. ``record``, if given,
-    receives the pose after every step.
+    The budget (thesis §4.3, original-code.md §2.0): with ``unit="forward"`` at most ``horizon``
+    forward moves and ``2 * horizon`` actions, what "low horizon 4" meant in the original code;
+    with ``unit="steps"`` at most ``horizon`` primitive actions, as the thesis's pseudo-code words it.
+
+    Args:
+        world: The world walked.
+        learner: The goal-conditioned DDQN that picks the greedy actions.
+        horizon: H_l.
+        unit: What ``horizon`` counts.
     """
-    key = target if target_key is None else target_key
-    max_actions = min(2 * horizon if unit == "forward" else horizon, steps_left)
-    poses, actions = [start], []
-    pose, forwards, achieved = start, 0, False
-    nxt = world.next_pose
-    while len(actions) < max_actions and forwards < horizon:
-        if rng is not None and rng.random() < epsilon:
-            action = int(rng.integers(N_ACTIONS))
-        else:
-            action = low.act(pose, target)
-        pose = int(nxt[pose, action])
-        actions.append(action)
-        poses.append(pose)
-        if record is not None:
-            record.append(pose)
-        if unit == "forward" and action == FORWARD:
-            forwards += 1
-        if goal_of[pose] == key:
-            achieved = True
-            break
-    return LowRun(poses, actions, achieved)
+
+    def __init__(self, world: World, learner: GoalDDQN, horizon: int, unit: HorizonUnit):
+        self.world, self.learner, self.horizon, self.unit = world, learner, horizon, unit
+        poses = np.arange(world.n_poses)
+        self.goal_of: list[int] = world.goal_of_pose(poses).tolist()
+        self.cell_of: list[int] = (poses // N_DIRS).tolist()
+
+    def run(
+        self,
+        start: int,
+        target: int,
+        steps_left: int,
+        epsilon: float = 0.0,
+        rng: np.random.Generator | None = None,
+        target_cell: int | None = None,
+        record: list | None = None,
+    ) -> LowRun:
+        """Walk epsilon-greedily (``rng`` given) or greedily from ``start`` towards goal id ``target``.
+
+        The run ends when the target is reached, the budget or the episode's ``steps_left`` are
+        spent. With ``target_cell`` any pose on that cell arrives. ``record``, if given, receives
+        the pose after every step."""
+        horizon = self.horizon
+        forward_only = self.unit == "forward"
+        max_actions = min(2 * horizon if forward_only else horizon, steps_left)
+        arrived, key = (self.cell_of, target_cell) if target_cell is not None else (self.goal_of, target)
+        poses, actions = [start], []
+        pose, forwards, achieved = start, 0, False
+        nxt, act = self.world.next_pose, self.learner.act
+        while len(actions) < max_actions and forwards < horizon:
+            if rng is not None and rng.random() < epsilon:
+                action = int(rng.integers(N_ACTIONS))
+            else:
+                action = act(pose, target)
+            pose = int(nxt[pose, action])
+            actions.append(action)
+            poses.append(pose)
+            if record is not None:
+                record.append(pose)
+            if forward_only and action == FORWARD:
+                forwards += 1
+            if arrived[pose] == key:
+                achieved = True
+                break
+        return LowRun(poses, actions, achieved)

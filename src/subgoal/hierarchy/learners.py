@@ -1,0 +1,125 @@
+"""The learners of a two-level agent and what they learn from: the low DDQN, the high SAC, the
+reachability index, and the relabelling of an episode into their replay buffers (Algorithm 4
+l. 36-38)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Literal
+
+import numpy as np
+
+from subgoal.hierarchy.episode import EpisodeRecord
+from subgoal.hierarchy.reachability import ReachabilityIndex
+from subgoal.hierarchy.relabel import MCVariant, mc_tuples
+from subgoal.learners.ddqn import DDQNConfig, GoalDDQN, no_update
+from subgoal.learners.her import HERConfig, future_relabel
+from subgoal.learners.sac import GoalSAC, SACConfig
+from subgoal.worlds.core import World
+
+HighReward = Literal["runs", "steps"]
+# The high level's learning targets from a batch of Monte-Carlo tuples (default: their returns).
+HighTargets = Callable[[GoalSAC, dict[str, np.ndarray]], np.ndarray]
+
+
+class HierarchyLearners:
+    """The two levels' learners, stored into together and updated together.
+
+    Args:
+        world: The world learned in.
+        low, high, her: The low DDQN's, the high SAC's and the low hindsight relabelling's configs.
+        mc_variant: Which Monte-Carlo tuples a chain gives (``relabel.mc_tuples``).
+        high_reward: A tuple's cost in low runs (``"runs"``) or primitive steps (``"steps"``).
+        high_horizon: H_h, whose negative is the penalty of an illegal proposal (in runs).
+        low_learning: Whether the low level takes gradient steps during training.
+        rngs: The agent's named streams: ``"replay"`` (low batches), ``"high"`` (the SAC's draws),
+            ``"explore"`` (hindsight goals).
+        high_targets: Replaces the tuples' returns as the high level's targets (§4.5.4's value estimation).
+    """
+
+    def __init__(
+        self,
+        world: World,
+        low: DDQNConfig,
+        high: SACConfig,
+        her: HERConfig,
+        mc_variant: MCVariant,
+        high_reward: HighReward,
+        high_horizon: int,
+        low_learning: bool,
+        rngs: dict[str, np.random.Generator],
+        high_targets: HighTargets | None = None,
+    ):
+        self.world, self.her, self.mc_variant = world, her, mc_variant
+        self.high_reward, self.high_horizon, self.low_learning = high_reward, high_horizon, low_learning
+        self.high_targets = high_targets
+        self._her_rng = rngs["explore"]
+        self.low = GoalDDQN(world, low, rngs["replay"])
+        self.high = GoalSAC(world, high, rngs["high"])
+        self.reachable = ReachabilityIndex(world)
+
+    def store(self, record: EpisodeRecord) -> None:
+        """Algorithm 4 l. 36-37: Monte-Carlo tuples of every chain and the penalties into the high
+        replay, every low transition and its hindsight copies into the low replay."""
+        g_of = self.world.goal_of_pose
+        for chain in record.chains:
+            costs = chain.costs if self.high_reward == "steps" else None
+            tuples = mc_tuples(chain.states, self.mc_variant, costs, chain.starts)
+            if tuples is None:
+                continue
+            targets = tuples["reward"] if self.high_targets is None else self.high_targets(self.high, tuples)
+            self.high.store(
+                tuples["state"],
+                self.high.grid_ids(g_of(tuples["action"])),
+                targets,
+                tuples["next_state"],
+                g_of(tuples["goal"]),
+                tuples["done"],
+            )
+        if record.penalties:
+            s, a, t = (np.array(x, dtype=np.int64) for x in zip(*record.penalties))
+            penalty = -float(self.world.max_steps if self.high_reward == "steps" else self.high_horizon)
+            self.high.store(s, a, np.full(len(s), penalty, np.float32), s, t, np.ones(len(s), bool))
+        pieces = record.low_pieces or [0]
+        for lo, hi in zip(pieces, pieces[1:] + [len(record.low_states)]):
+            self.store_low(
+                record.low_states[lo:hi], record.low_actions[lo:hi], record.low_next[lo:hi], record.low_goals[lo:hi]
+            )
+
+    def store_low(self, states, actions, nexts, goals) -> None:
+        """One continuous piece of low transitions and its hindsight copies."""
+        if not states:
+            return
+        states, nexts = np.asarray(states, np.int32), np.asarray(nexts, np.int32)
+        actions, goals = np.asarray(actions, np.int8), np.asarray(goals, np.int32)
+        next_goal = self.world.goal_of_pose(nexts.astype(np.int64))
+        done = next_goal == goals
+        self.low.store(states, actions, done - 1.0, nexts, goals, done)
+        her = future_relabel(next_goal, done, self.her, self._her_rng)
+        if her is not None:
+            i = her["index"]
+            self.low.store(states[i], actions[i], her["reward"], nexts[i], her["goal"], her["done"])
+
+    def update(self) -> tuple[float, float]:
+        """Algorithm 4 l. 38: both levels' gradient steps, the low level's beside the high level's when
+        it has a process of its own; returns (low loss, high loss)."""
+        low_steps = self.low.update_async() if self.low_learning else no_update
+        high_loss = self.high.update()
+        return low_steps().loss, high_loss
+
+    def diagnostics(self) -> dict[str, float]:
+        return {"low_replay": float(len(self.low.buffer)), "high_replay": float(len(self.high.buffer))}
+
+    def start_update_process(self, threads: int) -> None:
+        self.low.run_updates_in_process(threads)
+
+    def close(self) -> None:
+        self.low.close()
+
+    def state_dict(self) -> dict:
+        return {"low": self.low.state_dict(), "high": self.high.state_dict(), "reachable": self.reachable.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.low.load_state_dict(state["low"])
+        self.high.load_state_dict(state["high"])
+        self.reachable.load_state_dict(state["reachable"])
