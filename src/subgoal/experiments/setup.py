@@ -9,7 +9,8 @@ from subgoal.algorithms import algorithm_entry
 from subgoal.algorithms.options import legacy_values
 from subgoal.errors import UsageError
 from subgoal.experiments.config import TrainConfig, apply, dotted_to_nested, load_yaml
-from subgoal.worlds import is_map_path, world_name
+from subgoal.experiments.sizing import UNSIZED_PRESETS, sized_defaults
+from subgoal.worlds import is_map_path, resolve_layout, world_name
 from subgoal.worlds.layout import Layout
 
 
@@ -29,25 +30,35 @@ def resolve_config(
     episodes: int | None = None,
     **flags: Any,
 ) -> TrainConfig:
-    """Defaults -> preset -> YAML files -> overrides (nested dict) -> explicit flags
-    (``episodes`` is ``protocol.episodes``)."""
+    """Defaults -> the world's sized defaults (``sizing.py``; not for the thesis and original
+    presets) -> preset -> YAML files -> overrides (nested dict) -> explicit flags (``episodes`` is
+    ``protocol.episodes``)."""
     entry = algorithm_entry(algo)
     if preset not in entry.presets:
         raise UsageError(f"unknown preset {preset!r} for {algo}; choose one of {', '.join(entry.presets)}")
-    cfg = TrainConfig(algo=algo, agent=entry.default_config())
-    apply(cfg, dotted_to_nested(entry.presets[preset]))
-    for path in files:
-        data = load_yaml(path)
-        if "algo" in data and data.pop("algo") != algo:
-            raise UsageError(f"config file {str(path)!r} is for another algorithm")
-        apply(cfg, data)
-    if overrides:
-        if "algo" in overrides:
-            raise UsageError("the algorithm is chosen with --algo, not --set")
-        apply(cfg, overrides)
-    apply(cfg, {k: v for k, v in flags.items() if v is not None})
-    if episodes is not None:
-        apply(cfg, {"protocol": {"episodes": episodes}})
+
+    def layered(sized: dict[str, Any]) -> TrainConfig:
+        cfg = TrainConfig(algo=algo, agent=entry.default_config())
+        apply(cfg, dotted_to_nested(sized))
+        apply(cfg, dotted_to_nested(entry.presets[preset]))
+        for path in files:
+            data = load_yaml(path)
+            if "algo" in data and data.pop("algo") != algo:
+                raise UsageError(f"config file {str(path)!r} is for another algorithm")
+            apply(cfg, data)
+        if overrides:
+            if "algo" in overrides:
+                raise UsageError("the algorithm is chosen with --algo, not --set")
+            apply(cfg, overrides)
+        apply(cfg, {k: v for k, v in flags.items() if v is not None})
+        if episodes is not None:
+            apply(cfg, {"protocol": {"episodes": episodes}})
+        return cfg
+
+    cfg = layered({})
+    sized = {} if preset in UNSIZED_PRESETS else sized_defaults(resolve_layout(cfg.env), entry.cls.hierarchical)
+    if sized:  # the world is known only once everything is read: read it again over the sized defaults
+        cfg = layered(sized)
     cfg.env = canonical_env(cfg.env)
     try:
         cfg.validate()

@@ -57,6 +57,30 @@ class Layout:
     def is_free(self, x: int, y: int) -> bool:
         return 0 <= x < self.width and 0 <= y < self.height and not self.walls[y, x]
 
+    def cell_diameter(self, sweeps: int = 4) -> int:
+        """The longest shortest path between two free cells, in moves between neighbours (turns not
+        counted), by BFS sweeps each from the farthest cell of the one before: exact on trees (the
+        perfect mazes) and on the rooms worlds here, a lower bound in general. A property of the
+        map, for sizing defaults; it costs a few BFS, not the oracle's all pairs."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import shortest_path
+
+        free = ~self.walls
+        index = np.full(self.walls.shape, -1, dtype=np.int64)
+        index[free] = np.arange(int(free.sum()))
+        right = free[:, :-1] & free[:, 1:]
+        down = free[:-1, :] & free[1:, :]
+        a = np.concatenate([index[:, :-1][right], index[:-1, :][down]])
+        b = np.concatenate([index[:, 1:][right], index[1:, :][down]])
+        n = int(free.sum())
+        graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n)).tocsr()
+        start, longest = 0, 0
+        for _ in range(sweeps):
+            dist = shortest_path(graph, directed=False, unweighted=True, indices=[start])[0]
+            start = int(np.argmax(dist))
+            longest = max(longest, int(dist[start]))
+        return longest
+
     @classmethod
     def from_ascii(cls, text: str, name: str = "custom") -> Layout:
         """Parse a map of '#' (wall) and '.' (free), one row per line.

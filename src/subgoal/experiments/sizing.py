@@ -1,0 +1,46 @@
+"""Defaults that follow the world's size: one rule, from the length of the world's longest path.
+
+The thesis tuned its horizons and the step limit on FourRooms-15x15, whose longest shortest path
+between two cells is 28 moves (``Layout.cell_diameter``). A world whose longest path is D moves has
+the scale k = max(1, D / 28), and its defaults become
+
+    agent.high_horizon          = ceil(15 k)                 hierarchies: H_h proposals cover k
+                                                             times the path (Table A.2: 15)
+    protocol.max_episode_steps  = ceil(120 k) where it exceeds the world's own 4 (width + height)
+
+Worlds no longer than FourRooms-15x15 keep every default (k = 1). ``--preset thesis`` and
+``--preset original`` are never sized: they are the thesis's and the original's values on any
+world. A preset's own keys, a config file and ``--set`` override the rule. The path length is a
+property of the map, used for sizing only, never for a decision.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from subgoal.worlds import Layout
+
+REFERENCE_DIAMETER = 28  # FourRooms-15x15, the world of Tables A.1-A.4
+REFERENCE_HIGH_HORIZON = 15  # Table A.2
+REFERENCE_STEP_LIMIT = 120  # FourRooms-15x15's 4 * (15 + 15)
+UNSIZED_PRESETS = ("thesis", "original")
+
+
+def scale(layout: Layout) -> float:
+    """k: how many times longer the world's longest path is than FourRooms-15x15's (at least 1)."""
+    return max(1.0, layout.cell_diameter() / REFERENCE_DIAMETER)
+
+
+def sized_defaults(layout: Layout, hierarchical: bool) -> dict[str, Any]:
+    """The rule's dotted keys for a world: empty where the world is no longer than FourRooms-15x15."""
+    k = scale(layout)
+    if k == 1.0:
+        return {}
+    sized: dict[str, Any] = {}
+    if hierarchical:
+        sized["agent.high_horizon"] = math.ceil(REFERENCE_HIGH_HORIZON * k)
+    step_limit = math.ceil(REFERENCE_STEP_LIMIT * k)
+    if step_limit > 4 * (layout.width + layout.height):
+        sized["protocol.max_episode_steps"] = step_limit
+    return sized
