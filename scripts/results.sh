@@ -18,7 +18,7 @@ OUT=docs/results.md
   echo "24 GiB, same Python and torch);"
   echo "a test.json written since then names its machine. This machine: $($S report --machine)."
   echo
-  for group in acceptance dev; do
+  for group in acceptance dev long-horizons; do
     RUNS=results/runs/$group
     [ -d "$RUNS" ] || continue
     echo "## $RUNS"
@@ -28,6 +28,11 @@ OUT=docs/results.md
     if [ "$group" = dev ]; then
       echo "These development runs compare the high-level cost (\`agent.high_reward\`: runs vs steps); they"
       echo "predate the \`agent.subgoal_match\` option and reached subgoals by exact pose."
+    fi
+    if [ "$group" = long-horizons ]; then
+      echo "Worlds longer than FourRooms-15x15 with the defaults sized to them (\`src/subgoal/experiments/sizing.py\`:"
+      echo "FourRooms-31x31 gets \`agent.high_horizon: 33\`, \`protocol.max_episode_steps: 258\`). A name ending in"
+      echo "\`-hl8\` adds \`--set agent.low_horizon=8\`; the episodes trained are the report's; seed 0, one run a row."
     fi
     if [ "$group" = acceptance ]; then
       echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"

@@ -5,4 +5,5 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 .venv/bin/ruff check src tests benchmarks examples
 .venv/bin/ruff format --check src tests benchmarks examples
-.venv/bin/pytest -q "$@"
+# One test process per core (pytest-xdist): most tests are single-threaded learning runs.
+.venv/bin/pytest -q -n 2 "$@"

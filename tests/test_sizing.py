@@ -10,15 +10,15 @@ from scipy.sparse.csgraph import shortest_path
 
 from subgoal.experiments.setup import resolve_config
 from subgoal.experiments.sizing import sized_defaults
-from subgoal.worlds import World, resolve_layout
+from subgoal.worlds import N_DIRS, World, resolve_layout
 
 
 def exact_cell_diameter(name: str) -> int:
     """All pairs, through the world's own moves (the oracle's graph collapsed to cells)."""
     world = World(resolve_layout(name))
     n = world.n_cells
-    cells = np.arange(world.n_poses) // 4
-    nxt = world.next_pose // 4
+    cells = np.arange(world.n_poses) // N_DIRS
+    nxt = world.next_pose // N_DIRS
     adjacency = np.zeros((n, n), dtype=bool)
     adjacency[np.repeat(cells, nxt.shape[1]), nxt.ravel()] = True
     np.fill_diagonal(adjacency, False)

@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env
 
 import subgoal  # noqa: F401  (registers the worlds)
 from subgoal.worlds import WORLDS, BatchedWorld, GoalDictView, GridEnv, Layout, Oracle, World, resolve_layout
-from subgoal.worlds.core import FORWARD, TURN_LEFT, TURN_RIGHT
+from subgoal.worlds.core import FORWARD, N_DIRS, TURN_LEFT, TURN_RIGHT
 
 FOUR_ROOMS_DOORS_15 = {(7, 3), (7, 11), (3, 7), (11, 7)}
 
@@ -131,7 +131,7 @@ def test_reset_distribution_is_uniform():
     rng = np.random.default_rng(0)
     n = 400_000
     starts, goals = w.sample_start_goal(rng, n)
-    start_cell, goal_cell = starts // 4, goals // 4
+    start_cell, goal_cell = starts // N_DIRS, goals // N_DIRS
     assert not np.any(start_cell == goal_cell)
     # every (start cell, goal cell) pair of different cells, equally often
     counts = np.bincount(start_cell * w.n_cells + goal_cell, minlength=w.n_cells**2).reshape(w.n_cells, -1)
