@@ -81,6 +81,12 @@ def test_vicinity_radius_and_symmetry():
     v4.add_solution([p[0], world.pose_id(0, 0, 1), p[1]], radius=1, symmetric=False)  # same cell: skipped
     assert v4.candidates(cell[0]).tolist() == [] and v4.candidates(cell[1]).tolist() == [world.pose_id(0, 0, 1)]
     assert v4.mean_size() == 1.0
+    dense = np.unpackbits(v3.bits, axis=1, count=world.n_poses, bitorder="little").astype(bool)
+    legacy = VicinityMemory(world)
+    legacy.load_state_dict({"members": dense})  # a checkpoint of one byte a pair
+    assert all(legacy.candidates(c).tolist() == v3.candidates(c).tolist() for c in cell)
+    big = VicinityMemory(World(resolve_layout("FourRooms-51x51")))
+    assert big.bits.nbytes == 2504 * 1252  # one bit per (cell, pose) pair: 3.1 MB
 
 
 class OptimalLow:
@@ -149,7 +155,7 @@ def test_subgoal_choice_takes_the_best_candidate_and_falls_back():
     target = world.pose_id(10, 10, 0)
     cands = [world.pose_id(9, 10, 0), world.pose_id(10, 9, 1), world.pose_id(8, 8, 2)]
     for c in cands:
-        algo.proposer.vicinity.members[world.cell_index(10, 10), c] = True
+        algo.proposer.vicinity.add([world.cell_index(10, 10)], [c])
     scores = {cands[0]: -3.0, cands[1]: -1.5, cands[2]: -2.0}
     algo.learners.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
     state = world.pose_id(0, 0, 0)
@@ -185,7 +191,7 @@ def test_step_tiebreak_prefers_the_shorter_walk_among_near_best_candidates(mode,
     target = world.pose_id(10, 10, 0)
     cands = [world.pose_id(9, 10, 0), world.pose_id(10, 9, 1), world.pose_id(8, 8, 2)]
     for c in cands:
-        algo.proposer.vicinity.members[world.cell_index(10, 10), c] = True
+        algo.proposer.vicinity.add([world.cell_index(10, 10)], [c])
     scores = {cands[0]: -3.0, cands[1]: -1.5, cands[2]: -2.0}  # cands[2] is half a run behind the best
     algo.learners.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
     legs = {cands[0]: 1.0, cands[1]: 9.0, cands[2]: 4.0}  # but the shortest walk by the low level's values
@@ -247,7 +253,7 @@ def test_a_stuck_test_run_fails_or_goes_round_its_target(retry):
     )
     for a, b in ((start, goal), (start, detour), (detour, goal)):
         algo.learners.reachable.add_run([a, b])
-    algo.proposer.vicinity.members[goal // N_DIRS, detour] = True
+    algo.proposer.vicinity.add([goal // N_DIRS], [detour])
     rec = algo.runner.run(start, goal, eps=0.0, train=False, test_rng=np.random.default_rng(0))
     if retry:
         assert rec.success and rec.proposals == 1 and rec.solution[0] == rec.solution[1] == start

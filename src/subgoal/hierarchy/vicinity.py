@@ -1,8 +1,9 @@
 """The vicinity memory ``goal_list`` of RCVL (thesis Algorithm 5, Appendix A.2).
 
 For every goal cell, the set of states from which that cell was reached within
-``radius`` low runs. Stored as a boolean matrix (cell id x pose id), so adding a
-solution and listing a vicinity are array operations.
+``radius`` low runs. Stored as a bit matrix (cell id x pose id, 8 poses a byte), so
+adding a solution and listing a vicinity are array operations: 10 KB at FourRooms
+15x15, 50 MB at FourRooms 101x101 (400 MB as one byte a pair).
 """
 
 from __future__ import annotations
@@ -17,14 +18,20 @@ class VicinityMemory:
 
     def __init__(self, world: World):
         self.world = world
-        self.members = np.zeros((world.n_cells, world.n_poses), dtype=bool)
+        self.n_poses = world.n_poses
+        self.bits = np.zeros((world.n_cells, (world.n_poses + 7) // 8), dtype=np.uint8)
+
+    def add(self, cells, poses) -> None:
+        """Pose ``poses[i]`` joins the vicinity of cell ``cells[i]``."""
+        cells, poses = np.asarray(cells, dtype=np.int64), np.asarray(poses, dtype=np.int64)
+        np.bitwise_or.at(self.bits, (cells, poses >> 3), (1 << (poses & 7)).astype(np.uint8))
 
     def candidates(self, cell: int) -> np.ndarray:
         """Pose ids in the vicinity of a cell, ascending."""
-        return np.flatnonzero(self.members[cell])
+        return np.flatnonzero(np.unpackbits(self.bits[cell], count=self.n_poses, bitorder="little"))
 
     def sizes(self) -> np.ndarray:
-        return self.members.sum(axis=1)
+        return np.bitwise_count(self.bits).sum(axis=1, dtype=np.int64)
 
     def mean_size(self) -> float:
         """Mean vicinity size over the non-empty cells (0 when all are empty)."""
@@ -45,14 +52,16 @@ class VicinityMemory:
         later, earlier = np.concatenate(later), np.concatenate(earlier)
         later_cell, earlier_cell = later // N_DIRS, earlier // N_DIRS
         keep = later_cell != earlier_cell
-        self.members[later_cell[keep], earlier[keep]] = True
+        self.add(later_cell[keep], earlier[keep])
         if symmetric:
-            self.members[earlier_cell[keep], later[keep]] = True
+            self.add(earlier_cell[keep], later[keep])
 
     def state_dict(self) -> dict:
-        return {"members": self.members}
+        return {"bits": self.bits}
 
     def load_state_dict(self, state: dict) -> None:
-        if state["members"].shape != self.members.shape:
+        # checkpoints written before 2026-12-16 hold one byte a pair ("members")
+        bits = state["bits"] if "bits" in state else np.packbits(state["members"], axis=1, bitorder="little")
+        if bits.shape != self.bits.shape:
             raise ValueError("vicinity memory of another world")
-        self.members[...] = state["members"]
+        self.bits[...] = bits

@@ -1,7 +1,7 @@
 """How much memory a world needs, estimated from its map before anything large is allocated.
 
 The tables that grow with the world: the hierarchies' reachability bits (poses x goals / 8 bytes)
-and vicinity memory (cells x poses bytes), a network pass over every pose (about 4 KB a pose of
+and vicinity memory (cells x poses / 8 bytes), a network pass over every pose (about 4 KB a pose of
 activations), the oracle's distance rows (4 bytes a pose each, in a bounded cache), and pictures
 (tile^2 x 3 bytes a cell, a frame per step). A world whose estimate
 exceeds the limit (``SUBGOAL_MEMORY_LIMIT`` bytes, else 80% of this machine's memory) is refused
@@ -51,7 +51,7 @@ def run_bytes(layout: Layout, algo: str) -> int:
     tables = poses * 3 * 8 * 2  # the transition table and the oracle's sparse graph
     tables += poses * 4 * 1024  # a network pass over every pose (greedy tables): activations, input features
     if algo in HIERARCHIES:
-        tables += poses * ((poses + 7) // 8) + cells * poses  # reachability bits, vicinity memory
+        tables += (poses + cells) * ((poses + 7) // 8)  # reachability bits, vicinity bits
     return tables + ORACLE_CACHE_BYTES
 
 
