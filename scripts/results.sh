@@ -31,8 +31,11 @@ OUT=docs/results.md
     fi
     if [ "$group" = long-horizons ]; then
       echo "Worlds longer than FourRooms-15x15 with the defaults sized to them (\`src/subgoal/experiments/sizing.py\`:"
-      echo "FourRooms-31x31 gets \`agent.high_horizon: 33\`, \`protocol.max_episode_steps: 258\`). A name ending in"
-      echo "\`-hl8\` adds \`--set agent.low_horizon=8\`; the episodes trained are the report's; seed 0, one run a row."
+      echo "FourRooms-31x31 gets \`agent.high_horizon: 33\`, \`protocol.max_episode_steps: 258\`), seed 0, one run a row,"
+      echo "one lever at a time: \`-unsized\` is \`--set agent.high_horizon=15 --set protocol.max_episode_steps=248\` (the"
+      echo "defaults before the rule), \`-sized-hl8\` adds \`--set agent.low_horizon=8\`, \`-hh66\` \`--set"
+      echo "agent.high_horizon=66\`. \`rcvl-FourRooms-31x31-s0\` ran 25k episodes with \`--set protocol.test_at=[6000,10000]\`"
+      echo "(its tests at 6k and 10k below), the others 6k. They ran two to three at a time on the two cores."
     fi
     if [ "$group" = acceptance ]; then
       echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"
@@ -54,6 +57,14 @@ OUT=docs/results.md
       $S report "$RUNS"/* --test-file test-ep25000.json | sed '1,2d'
       echo
     fi
+    for at in 6000 10000; do
+      if ls "$RUNS"/*/test-ep$at.json >/dev/null 2>&1; then
+        echo "Tested after $at episodes (\`test-ep$at.json\`):"
+        echo
+        $S report $(ls -d "$RUNS"/*/ | while read -r d; do [ -f "$d/test-ep$at.json" ] && echo "$d"; done) --test-file test-ep$at.json | sed '1,2d'
+        echo
+      fi
+    done
   done
   echo "## RCVL three ways: as the thesis, the thesis's decisions with our training, today's defaults"
   echo
