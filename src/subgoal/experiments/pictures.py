@@ -57,7 +57,7 @@ def render_target(target: str, out: Path | None, episodes: int = 1, seed: int = 
     from subgoal.worlds import World, resolve_layout
 
     layout = resolve_layout(target)
-    check_render_fits(layout, 4 * (layout.width + layout.height) + 1, Renderer.TILE)  # the world's step limit
+    check_render_fits(layout, layout.step_limit + 1, Renderer.TILE)
     world = World(layout)
     renderer = Renderer(layout.walls)
     start, goal = world.sample_start_goal(rng)

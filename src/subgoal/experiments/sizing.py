@@ -41,6 +41,6 @@ def sized_defaults(layout: Layout, hierarchical: bool) -> dict[str, Any]:
     if hierarchical:
         sized["agent.high_horizon"] = math.ceil(REFERENCE_HIGH_HORIZON * k)
     step_limit = math.ceil(REFERENCE_STEP_LIMIT * k)
-    if step_limit > 4 * (layout.width + layout.height):
+    if step_limit > layout.step_limit:
         sized["protocol.max_episode_steps"] = step_limit
     return sized

@@ -35,8 +35,7 @@ class World:
         cells: (n_cells, 2) int array of free cells as (x, y).
         pose_xyd: (n_poses, 3) int array, the (x, y, dir) of every pose id.
         next_pose: (n_poses, 3) int array, the pose after each action.
-        max_steps: Truncation limit of an episode, 4 * (width + height) as in
-            the original (120 at 15x15).
+        max_steps: Truncation limit of an episode, ``layout.step_limit`` unless given.
     """
 
     def __init__(self, layout: Layout, goal_mode: GoalMode = "pose", max_steps: int | None = None):
@@ -44,7 +43,7 @@ class World:
             raise ValueError(f"unknown goal mode {goal_mode!r}; choose one of {', '.join(GOAL_MODES)}")
         self.layout = layout
         self.goal_mode: GoalMode = goal_mode
-        self.max_steps = int(max_steps) if max_steps is not None else 4 * (layout.width + layout.height)
+        self.max_steps = int(max_steps) if max_steps is not None else layout.step_limit
         if self.max_steps <= 0:
             raise ValueError(f"max_steps must be positive, got {self.max_steps}")
 

@@ -54,6 +54,11 @@ class Layout:
     def height(self) -> int:
         return int(self.walls.shape[0])
 
+    @property
+    def step_limit(self) -> int:
+        """The original package's truncation limit of an episode: 4 * (width + height), 120 at 15x15."""
+        return 4 * (self.width + self.height)
+
     def is_free(self, x: int, y: int) -> bool:
         return 0 <= x < self.width and 0 <= y < self.height and not self.walls[y, x]
 
