@@ -7,7 +7,9 @@ measured separately: the episode itself (acting, proposals, low runs), the
 end-of-episode relabelling (vicinity, Monte-Carlo tuples, hindsight), the
 low-level DDQN updates and the high-level SAC updates. Prints ms per episode,
 the share of each part and the implied seconds per 1000 episodes (evaluations
-excluded; they add about 1 ms per training episode).
+excluded; they add about 1 ms per training episode). Then the floor of the updates: their
+multiply-adds counted from the networks' shapes, at the float32 rate of a 2048² product measured
+in the same run; no code, however fused, runs them faster on one core.
 
 With ``--ops``, first profiles 20 episodes' worth of updates (SAC's and DDQN's) with the torch
 profiler, prints the ops that take the most self time, and times the same updates one after the
@@ -23,10 +25,34 @@ from collections import defaultdict
 from concurrent.futures import ThreadPoolExecutor
 
 import torch
+from train_speed import matmul_gflops  # this folder: the scripts run as files
 
 from subgoal.algorithms import build_algorithm
 from subgoal.experiments.setup import resolve_config
 from subgoal.experiments.trainer import make_world
+from subgoal.learners.networks import EnsembleMLP
+
+
+def macs(net: torch.nn.Module) -> int:
+    """Multiply-adds of one sample through ``net``'s linear layers (an ensemble's members summed)."""
+    if isinstance(net, EnsembleMLP):
+        return sum(w.numel() for w in net.weights)
+    return sum(m.in_features * m.out_features for m in net.modules() if isinstance(m, torch.nn.Linear))
+
+
+def update_flops(algo) -> tuple[float, float]:
+    """FLOPs of one episode's updates, (low, high). A pass backward costs two forward (weights and
+    inputs); a DDQN step runs s and s' through the online net, s' through the target and back;
+    a critic step the twin critics forward and back; a policy step the actor forward and back, the
+    critics forward and back to their inputs, V forward and back. The V target on s', which
+    Monte-Carlo tuples skip, is not counted."""
+    low, high = algo.learners.low, algo.learners.high
+    low_step = 2 * low.cfg.batch_size * macs(low.q) * (1 + 1 + 1 + 2)
+    critics, actor, v = macs(high.critics), macs(high.actor), macs(high.v)
+    critic_step = 2 * high.cfg.batch_size * critics * 3
+    policy_step = 2 * high.cfg.batch_size * (3 * actor + 2 * critics + 3 * v)
+    n = high.cfg.updates_per_episode
+    return low.cfg.updates_per_episode * low_step, n * critic_step + n / high.cfg.policy_every * policy_step
 
 
 def timed(table: dict, name: str, fn):
@@ -115,6 +141,14 @@ def main() -> None:
         print(f"  {100 * seconds / total:5.1f}%  {1000 * seconds / args.episodes:6.2f} ms  {name}")
     rest = total - sum(parts.values())
     print(f"  {100 * rest / total:5.1f}%  {1000 * rest / args.episodes:6.2f} ms  other")
+    low_flops, high_flops = update_flops(algo)
+    rate = matmul_gflops() * 1e9
+    floor = 1000 * (low_flops + high_flops) / rate
+    print(
+        f"floor of the updates: {(low_flops + high_flops) / 1e9:.2f} GFLOP per episode (low {low_flops / 1e9:.2f}, "
+        f"high {high_flops / 1e9:.2f}) at {rate / 1e9:.1f} GFLOP/s (2048² product, 1 thread) = {floor:.1f} ms per "
+        f"episode, {floor * 25:.0f} s for 25k on one core, {floor * 12.5:.0f} s split over two"
+    )
 
 
 if __name__ == "__main__":

@@ -1,8 +1,8 @@
 """Whether the proposal budget H_h is what a trained hierarchy's failures spend: the same
-checkpoints and test draws, tested with other budgets (at test H_h is only the budget; no
-penalty is learned from it).
+checkpoints and test draws, tested with other budgets (``agent.test_budget_factor``: at test H_h is
+only the budget; no penalty is learned from it).
 
-    python benchmarks/proposal_budget.py RUN_DIR [RUN_DIR ...] [--budgets 33 66 132] [--episodes 1000]
+    python benchmarks/proposal_budget.py RUN_DIR [RUN_DIR ...] [--factors 1 2 4] [--episodes 1000]
 
 Prints per run and budget: test success, steps / optimal, subgoals per episode, the failure
 shares, and the share of test episodes that spent the whole budget on proposals without one low
@@ -26,11 +26,11 @@ COLUMNS = ["success_rate", "steps_over_optimal", "subgoals_per_episode", "fail_p
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", type=Path, nargs="+")
-    parser.add_argument("--budgets", type=int, nargs="+", help="H_h values to test (default: the run's, 2x, 4x)")
+    parser.add_argument("--factors", type=int, nargs="+", default=[1, 2, 4], help="test budgets as multiples of H_h")
     parser.add_argument("--episodes", type=int, default=1000)
     args = parser.parse_args()
     tic = time.perf_counter()
-    print(f"{'run':<50} {'H_h':>5} " + " ".join(f"{c:>20}" for c in COLUMNS) + f" {'no_low_run':>12}")
+    print(f"{'run':<50} {'budget':>6} " + " ".join(f"{c:>20}" for c in COLUMNS) + f" {'no_low_run':>12}")
     for run in args.runs:
         trainer = Trainer.load(run, quiet=True)
         agent, runner = trainer.cfg.agent, trainer.algo.runner
@@ -43,12 +43,13 @@ def main() -> None:
             return record
 
         runner.run = counted
-        for budget in args.budgets or [agent.high_horizon * m for m in (1, 2, 4)]:
-            agent.high_horizon = budget
+        for factor in args.factors:
+            agent.test_budget_factor = factor
+            budget = agent.proposal_budget(train=False)
             stalled.clear()
             result = trainer.final_test(episodes=args.episodes, write=False)
             row = [float(result.get(c, np.nan)) for c in COLUMNS]
-            print(f"{str(run):<50} {budget:>5} " + " ".join(f"{v:>20.3f}" for v in row) + f" {np.mean(stalled):>12.3f}")
+            print(f"{str(run):<50} {budget:>6} " + " ".join(f"{v:>20.3f}" for v in row) + f" {np.mean(stalled):>12.3f}")
     print(f"{time.perf_counter() - tic:.0f} s, trained after episode {trainer.episode}, {args.episodes} test episodes")
 
 

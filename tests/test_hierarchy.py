@@ -330,3 +330,16 @@ def test_subgoals_reached_by_pose_or_by_cell(match, steps):
     algo.learners.reachable.bits[start, sg1 >> 3] = 0
     rec = algo.runner.run(start, goal, eps=0.0, train=False)
     assert rec.success and rec.steps == steps  # by cell: no turning round at the waypoints
+
+
+@pytest.mark.parametrize("factor", [1, 3])
+def test_the_proposal_budget_of_a_greedy_episode(factor):
+    """H_h bounds a training episode; a greedy one ``test_budget_factor`` times H_h."""
+    algo, world = make_rcvl(high_horizon=4, test_budget_factor=factor)
+    algo.proposer.propose = lambda state, target, ctx: (-1, 0)  # never a subgoal: proposals run out
+    start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
+    train = algo.runner.run(start, goal, eps=0.0, train=True)
+    test = algo.runner.run(start, goal, eps=0.0, train=False, test_rng=np.random.default_rng(0))
+    assert train.failure == test.failure == "proposals"
+    assert train.proposals == 4 + 1
+    assert test.proposals == 4 * factor + 1

@@ -85,6 +85,7 @@ HIERARCHY_THESIS = {
     # where it bounds forward moves (OC §2.0): the unit of every figure it reports (fidelity row 5)
     "agent.low_horizon_unit": "forward",
     "agent.high_horizon": 15,  # T Tables A.1, A.2
+    "agent.test_budget_factor": 1,  # T Alg. 4 l. 12, Alg. 3 l. 9: H_h bounds every episode, tests too
     "agent.mc_variant": "thesis",  # T §4.3.3's worked example, one-run tuples included
     "agent.high_reward": "runs",  # T §4.3.3: minus the number of subgoals
     "agent.subgoal_match": "pose",  # T Alg. 4 l. 22, Alg. 3 l. 20: achieved = (s' == g)

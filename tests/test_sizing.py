@@ -38,15 +38,18 @@ def test_worlds_up_to_the_thesis_size_keep_every_default():
         assert sized_defaults(resolve_layout(name), hierarchical=True) == {}
     cfg = resolve_config("rcvl", env="FourRooms-15x15")
     assert cfg.agent.high_horizon == 15 and cfg.protocol.max_episode_steps is None
+    assert cfg.agent.test_budget_factor == 1
 
 
 def test_larger_worlds_get_horizons_and_step_limits_from_their_longest_path():
     cfg = resolve_config("rcvl", env="FourRooms-31x31")  # longest path 60 moves: k = 60 / 28
     assert cfg.agent.high_horizon == 33 and cfg.protocol.max_episode_steps == 258
+    assert cfg.agent.test_budget_factor == 2 and cfg.agent.proposal_budget(train=False) == 66
     maze = resolve_config("ddqn-her", env="Maze-21x21-s0")  # 158 moves, above the world's 168 steps
     assert maze.protocol.max_episode_steps == 678 and not hasattr(maze.agent, "high_horizon")
     explicit = resolve_config("rcvl", env="FourRooms-31x31", overrides={"agent": {"high_horizon": 20}})
     assert explicit.agent.high_horizon == 20 and explicit.protocol.max_episode_steps == 258
+    assert explicit.agent.proposal_budget(train=False) == 40
 
 
 @pytest.mark.parametrize("preset", ["thesis", "original"])

@@ -70,12 +70,13 @@ class _Episode:
 
 class GoalStackRunner(EpisodeRunner):
     """Algorithm 4's episodes: proposals pushed onto a goal stack, low runs popping it. Of ``cfg`` it
-    reads H_h, the subgoal match and the goal-stack options (shortcut, retry_stuck)."""
+    reads H_h (and its test budget), the subgoal match and the goal-stack options (shortcut, retry_stuck)."""
 
     def run(self, start: int, goal: int, eps: float, train: bool, record_frames=False, test_rng=None) -> EpisodeRecord:
         ctx = EpisodeContext(train=train, stack=[goal], test_rng=test_rng)  # l. 7
         ep = _Episode(start, ctx, [(start, [])] if record_frames else None, [start], [start], [0])  # l. 6
         shortcut = acts_now(self.cfg.shortcut, train)
+        budget = self.cfg.proposal_budget(train)
         while True:
             if shortcut:
                 self.take_shortcut(ep.state, ctx)
@@ -83,7 +84,7 @@ class GoalStackRunner(EpisodeRunner):
             explore = train and self.rng.random() < eps
             if not (self.one_run_away(ep.state, target, ctx) or explore):  # l. 10-11
                 ep.proposals += 1
-                if ep.proposals > self.cfg.high_horizon:  # l. 12-13
+                if ep.proposals > budget:  # l. 12-13
                     ep.failure = PROPOSALS
                     break
                 self._propose(ep, target, eps)

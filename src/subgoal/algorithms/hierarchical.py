@@ -50,6 +50,10 @@ class HierarchyConfig:
         low_horizon_unit: ``"forward"`` (H_l forward moves, 2 H_l actions: the original code's
             meaning, our default) or ``"steps"`` (H_l primitive actions, the thesis's wording).
         high_horizon: H_h, the most proposals per episode and the penalty (Table A.2: 15).
+        test_budget_factor: Ours, test only: a greedy episode may spend this many times H_h
+            proposals (the thesis: 1). A longer world's backward chains of subgoals need more
+            proposals at test than the H_h that training's penalty is sized with (docs/results.md,
+            long horizons).
         mc_variant: ``"thesis"`` (§4.3.3's worked example) or ``"original"`` (no tuples for goals
             one run away).
         high_reward: What a high-level tuple costs: ``"runs"``, minus the number of low runs
@@ -77,6 +81,7 @@ class HierarchyConfig:
     low_horizon: int = 4
     low_horizon_unit: HorizonUnit = "forward"
     high_horizon: int = 15
+    test_budget_factor: int = option(1, test_time=True, legacy=1, paper=1)
     mc_variant: MCVariant = "thesis"
     high_reward: HighReward = "runs"
     subgoal_match: SubgoalMatch = option("pose", paper="pose")
@@ -94,7 +99,13 @@ class HierarchyConfig:
             raise ValueError(
                 f"low_horizon and high_horizon must be positive, got {self.low_horizon}, {self.high_horizon}"
             )
+        if self.test_budget_factor < 1:
+            raise ValueError(f"test_budget_factor must be at least 1, got {self.test_budget_factor}")
         check_choices(self)
+
+    def proposal_budget(self, train: bool) -> int:
+        """The most proposals of one episode: H_h, at test times ``test_budget_factor``."""
+        return self.high_horizon if train else self.high_horizon * self.test_budget_factor
 
 
 class Proposer(Protocol):
@@ -217,7 +228,7 @@ class HierarchicalAgent(Algorithm):
             steps=np.array([r.steps for r in records]),
             success=np.array([r.success for r in records]),
             failure=np.array([r.failure for r in records]),
-            subgoals=np.array([min(r.proposals, self.cfg.high_horizon) for r in records]),
+            subgoals=np.array([min(r.proposals, self.cfg.proposal_budget(train=False)) for r in records]),
             low_runs=sum(r.low_runs for r in records),
             low_successes=sum(r.low_successes for r in records),
         )

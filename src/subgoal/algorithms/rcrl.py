@@ -69,7 +69,7 @@ class RCRLConfig(HierarchyConfig):
 class StartListRunner(EpisodeRunner):
     """Algorithm 3's episodes: proposed starting states, the agent moved onto them by hand (the
     world's manual positioning), the recursion folding back towards the episode's start. Of ``cfg``
-    it reads H_h, ``levelled`` and ``max_resample``."""
+    it reads H_h (and its test budget), ``levelled`` and ``max_resample``."""
 
     def _draw_start(self, css: int, cgs: int, ctx: EpisodeContext, proposed: set) -> tuple[int, int]:
         """A proposal off walls and off earlier proposals, drawn again at most ``max_resample`` times
@@ -87,7 +87,7 @@ class StartListRunner(EpisodeRunner):
         starts = [goal, start]  # l. 4: index 0 the current goal, index 1 the current start
         css, cgs = starts[1], starts[0]  # l. 5
         proposed = {start, goal}
-        proposals = 0
+        proposals, budget = 0, cfg.proposal_budget(train)
         log, penalties = LowLog(), []
         pieces = [0]  # the agent is moved by hand at every proposal and fold-back
         solution, chains = [start], []
@@ -116,7 +116,7 @@ class StartListRunner(EpisodeRunner):
             explore = train and rng.random() < eps
             if not (self.reachable.contains(css, cgs) or explore):  # l. 7-8
                 proposals += 1
-                if proposals > cfg.high_horizon:  # l. 9-11
+                if proposals > budget:  # l. 9-11
                     failure = PROPOSALS
                     break
                 new, action = self._draw_start(css, cgs, ctx, proposed)  # l. 12

@@ -6,6 +6,9 @@ the scale k = max(1, D / 28), and its defaults become
 
     agent.high_horizon          = ceil(15 k)                 hierarchies: H_h proposals cover k
                                                              times the path (Table A.2: 15)
+    agent.test_budget_factor    = 2                          hierarchies, greedy episodes only: the
+                                                             backward chains of a longer world
+                                                             need about twice H_h at test
     protocol.max_episode_steps  = ceil(120 k) where it exceeds the world's own 4 (width + height)
 
 Worlds no longer than FourRooms-15x15 keep every default (k = 1). ``--preset thesis`` and
@@ -24,6 +27,9 @@ from subgoal.worlds import Layout
 REFERENCE_DIAMETER = 28  # FourRooms-15x15, the world of Tables A.1-A.4
 REFERENCE_HIGH_HORIZON = 15  # Table A.2
 REFERENCE_STEP_LIMIT = 120  # FourRooms-15x15's 4 * (15 + 15)
+# FourRooms-31x31, RCVL seed 0 at 25k on its own test draws: 0.974 with H_h = 33 proposals, 0.998
+# with 66, 1.000 with 132 (benchmarks/proposal_budget.py; docs/results.md, long horizons)
+TEST_BUDGET_FACTOR = 2
 UNSIZED_PRESETS = ("thesis", "original")
 
 
@@ -40,6 +46,7 @@ def sized_defaults(layout: Layout, hierarchical: bool) -> dict[str, Any]:
     sized: dict[str, Any] = {}
     if hierarchical:
         sized["agent.high_horizon"] = math.ceil(REFERENCE_HIGH_HORIZON * k)
+        sized["agent.test_budget_factor"] = TEST_BUDGET_FACTOR
     step_limit = math.ceil(REFERENCE_STEP_LIMIT * k)
     if step_limit > layout.step_limit:
         sized["protocol.max_episode_steps"] = step_limit
