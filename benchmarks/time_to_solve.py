@@ -1,11 +1,13 @@
 """Wall-clock to solve: RCVL (today's defaults) on FourRooms-15x15 to >= 0.97 test success, and
 DDQN+HER on Empty-15x15 to >= 0.99 with steps/optimal <= 1.01, several seeds.
 
-    python benchmarks/time_to_solve.py [--seeds 0,1,2] [--check-every 250] [--tasks rcvl,ddqn-her]
+    python benchmarks/time_to_solve.py [--seeds 0,1,2] [--check-every 250] [--tasks rcvl,ddqn-her] [--set K=V]
 
 Each seed is a real training run (``subgoal train``'s Trainer, its protocol evaluations every 50
 episodes included) with a 1000-episode greedy test on the test stream every ``--check-every``
-episodes; the run stops at the first test that meets the task's bar. Printed per seed: the
+episodes; the run stops at the first test that meets the task's bar. The runs are configured as
+``subgoal train`` configures one (on two cores RCVL's low level steps in a second process;
+``--set protocol.update_process=false`` keeps it in one). Printed per seed: the
 episodes and the training wall-clock at that test (the time of the benchmark's own tests is
 taken out), then the median per task. Run it with both cores free. The last line is
 ``time_to_0.97 <median seconds> s``, RCVL's median.
@@ -58,6 +60,7 @@ def time_to_solve(task: Task, seed: int, check_every: int, root: Path, overrides
         env=task.env,
         seed=seed,
         overrides=overrides,
+        alone=True,
         protocol={"episodes": task.max_episodes, "test_at": checks},
     )
     out = root / f"{task.algo}-s{seed}"
@@ -74,7 +77,6 @@ def main() -> None:
     parser.add_argument("--seeds", default="0,1,2")
     parser.add_argument("--check-every", type=int, default=250, help="episodes between the 1000-episode tests")
     parser.add_argument("--tasks", default="ddqn-her,rcvl", help=f"comma-separated, of {', '.join(TASKS)}")
-    parser.add_argument("--update-process", action="store_true", help="RCVL: protocol.update_process on")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a config override, all tasks")
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
@@ -83,9 +85,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.tasks.split(","):
             task = TASKS[name]
-            sets = [*args.set, *(["protocol.update_process=true"] if args.update_process and name == "rcvl" else [])]
-            overrides = parse_set(sets)
-            print(f"{task.algo} on {task.env} ({' '.join(sets) or 'defaults'}) to {task.bar()}:")
+            overrides = parse_set(args.set)
+            print(f"{task.algo} on {task.env} ({' '.join(args.set) or 'defaults'}) to {task.bar()}:")
             seconds = []
             for seed in seeds:
                 hit = time_to_solve(task, seed, args.check_every, Path(tmp), overrides)

@@ -9,9 +9,8 @@ OUT=${OUT:-runs/demo-rcvl-FourRooms-15x15}
 if [ -f "$OUT/config.yaml" ]; then
   .venv/bin/subgoal train --resume "$OUT"
 else
-  # the low level's gradient steps in a second process: one run on two cores, the same results
-  .venv/bin/subgoal train --algo rcvl --env FourRooms-15x15 --episodes 10000 --seed 0 \
-    --set protocol.update_process=true --out "$OUT"
+  # on two cores the low level's gradient steps run in a second process: the same results, sooner
+  .venv/bin/subgoal train --algo rcvl --env FourRooms-15x15 --episodes 10000 --seed 0 --out "$OUT"
 fi
 .venv/bin/subgoal plot "$OUT" --out "$OUT/learning-curves.png"
 .venv/bin/subgoal render "$OUT" --episodes 1

@@ -114,3 +114,16 @@ def test_a_failed_update_process_ends_the_command_with_one_line(tmp_path, capsys
     assert main([*args, "--quiet", "--set", "protocol.update_process=true"]) == 1
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "update process stopped" in err and "resume" in err
+
+
+@pytest.mark.parametrize("cores", [1, 2])
+def test_a_run_alone_on_a_machine_with_two_cores_gets_the_update_process(monkeypatch, cores):
+    from subgoal.experiments import setup
+
+    monkeypatch.setattr(setup, "usable_cores", lambda: cores)
+    alone = resolve_config("rcvl", env="FourRooms-5x5", alone=True)
+    assert alone.protocol.update_process is (cores >= 2)
+    assert not resolve_config("rcvl", env="FourRooms-5x5").protocol.update_process  # a study's trial
+    assert not resolve_config("ddqn-her", env="Empty-5x5", alone=True).protocol.update_process  # one learner
+    told = resolve_config("rcvl", alone=True, overrides={"protocol": {"update_process": False}})
+    assert not told.protocol.update_process  # the user's word stands

@@ -77,6 +77,7 @@ def train(
         env=env,
         seed=seed,
         episodes=episodes,
+        alone=True,
     )
     out = Path(out) if out is not None else default_run_dir(cfg)
     Trainer.create(cfg, out, overwrite=overwrite, quiet=not progress).train()

@@ -52,6 +52,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             env=args.env,
             seed=args.seed,
             episodes=args.episodes,
+            alone=True,
         )
         if args.print_config:
             import yaml

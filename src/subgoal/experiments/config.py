@@ -39,7 +39,9 @@ class ProtocolConfig:
             (benchmarks/train_speed.py), and runs of a study share the cores.
         update_process: Hierarchies: the low level's gradient steps run in a second process, beside
             the high level's, so one run uses two cores; results are the same
-            (benchmarks/update_process_speed.py). Off in studies, whose runs fill the cores already.
+            (benchmarks/update_process_speed.py). On for a hierarchy that ``subgoal train`` or
+            ``subgoal.train`` runs on a machine with two cores or more; off in studies, whose runs
+            fill the cores already.
     """
 
     episodes: int = 25_000

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -22,17 +23,33 @@ def canonical_env(name: str) -> str:
     return world_name(name)
 
 
+def usable_cores() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def machine_defaults(cfg: TrainConfig, hierarchical: bool) -> dict[str, Any]:
+    """The defaults of a run that has the machine to itself: a hierarchy on the CPU with a second
+    core runs its low level's gradient steps there (``protocol.update_process``; the same run,
+    about 1.5x sooner: README, performance)."""
+    low = getattr(cfg.agent, "low", None)
+    if hierarchical and usable_cores() >= 2 and low is not None and low.device == "cpu":
+        return {"protocol.update_process": True}
+    return {}
+
+
 def resolve_config(
     algo: str,
     preset: str = "default",
     files: list[Path] | tuple = (),
     overrides: dict | None = None,
     episodes: int | None = None,
+    alone: bool = False,
     **flags: Any,
 ) -> TrainConfig:
     """Defaults -> the world's sized defaults (``sizing.py``; not for the thesis and original
-    presets) -> preset -> YAML files -> overrides (nested dict) -> explicit flags (``episodes`` is
-    ``protocol.episodes``)."""
+    presets) and, for a run ``alone`` on the machine (``subgoal train``, ``subgoal.train``; not a
+    study's trials), the machine's -> preset -> YAML files -> overrides (nested dict) -> explicit
+    flags (``episodes`` is ``protocol.episodes``)."""
     entry = algorithm_entry(algo)
     if preset not in entry.presets:
         raise UsageError(f"unknown preset {preset!r} for {algo}; choose one of {', '.join(entry.presets)}")
@@ -57,7 +74,9 @@ def resolve_config(
 
     cfg = layered({})
     sized = {} if preset in UNSIZED_PRESETS else sized_defaults(resolve_layout(cfg.env), entry.cls.hierarchical)
-    if sized:  # the world is known only once everything is read: read it again over the sized defaults
+    if alone:
+        sized |= machine_defaults(cfg, entry.cls.hierarchical)
+    if sized:  # the world (and device) is known only once everything is read: read it again over them
         cfg = layered(sized)
     cfg.env = canonical_env(cfg.env)
     try:
