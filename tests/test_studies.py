@@ -62,6 +62,27 @@ def test_every_bundled_study_parses():
         assert study.trials and study.name == name
 
 
+THESIS_STUDIES = {  # thesis chapter 5's development studies and searches: (section, trials)
+    "symmetry": ("§5.2.1", 6),
+    "low-learning-phase": ("§5.2.2", 9),
+    "flat-vs-round": ("§5.2.3", 6),
+    "radius": ("§5.3.1", 15),
+    "preliminary-samples": ("§5.3.2", 15),
+    "repetitions": ("§5.3.3", 12),
+    "low-horizon": ("§5.3.4", 12),
+    "high-horizon": ("§5.3.5", 12),
+}
+
+
+@pytest.mark.parametrize("name", THESIS_STUDIES)
+def test_the_thesis_studies_run_the_thesis_preset_and_quote_its_conclusion(name):
+    study = load_study(name)
+    section, trials = THESIS_STUDIES[name]
+    assert len(study.trials) == trials and {t.preset for t in study.trials} == {"thesis"}
+    assert {t.episodes for t in study.trials} == {25_000} and {t.env for t in study.trials} == {"FourRooms-15x15"}
+    assert section in study.spec["conclusion"] and section in study.description
+
+
 @pytest.mark.parametrize(
     "change,message",
     [
@@ -124,12 +145,14 @@ def test_study_command_writes_the_report(tmp_path, capsys):
             "seeds": 1,
             "grid": {"agent.q.lr": [0.0003, 0.001]},
             "thesis": {"ddqn-her-Empty-5x5-q.lr=0.001": "a thesis figure"},
+            "conclusion": "a thesis conclusion",
         },
     )
     out = tmp_path / "out"
     assert main(["study", str(path), "--out", str(out), "--workers", "2"]) == 0
     report = (out / "report.md").read_text()
     assert "ddqn-her-Empty-5x5-q.lr=0.001" in report and "a thesis figure" in report
+    assert 'The thesis concludes: "a thesis conclusion"' in report
     assert "P(row > column)" in report and (out / "figures" / "learning-curves.png").is_file()
     assert main(["report", str(out), "--out", str(tmp_path / "results.md")]) == 0
     assert (tmp_path / "results.md").read_text() == study_report(out)

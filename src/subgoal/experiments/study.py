@@ -16,6 +16,7 @@ A study file::
     grid: {agent.radius: [1, 2, 3]}    # optional, cartesian product of values,
                                        # or a list of points [{agent.radius: 1, agent.symmetric: true}, ...]
     thesis: {...}                      # optional, the thesis's figures for the report
+    conclusion: "..."                  # optional, the thesis's stated conclusion, quoted in the report
 
 Everything is checked (keys, algorithms, worlds, every trial's configuration)
 before anything runs.
@@ -46,6 +47,7 @@ STUDY_KEYS = {
     "algo_set",
     "grid",
     "thesis",
+    "conclusion",
 }
 
 
@@ -124,6 +126,9 @@ def parse_study(spec: dict, source: str = "study") -> Study:
     unknown = set(spec) - STUDY_KEYS
     if unknown:
         raise UsageError(f"{source}: unknown study key {sorted(unknown)[0]!r} (known: {', '.join(sorted(STUDY_KEYS))})")
+    for key in ("description", "conclusion"):
+        if not isinstance(spec.get(key, ""), str):
+            raise UsageError(f"{source}: {key} must be text")
     for key in ("name", "algos", "envs"):
         if key not in spec:
             raise UsageError(f"{source}: the study needs {key!r}")

@@ -128,6 +128,8 @@ def study_report(study_dir: Path) -> str:
     lines = [f"## Study `{study.name}`{where}", ""]
     if study.description:
         lines += [study.description, ""]
+    if study.spec.get("conclusion"):
+        lines += [f'The thesis concludes: "{study.spec["conclusion"]}"', ""]
     results = [r for rows in by_condition.values() for _, r in rows]
     wall = sum(r["wall_seconds"] for r in results)
     episodes = sorted({r["episodes_trained"] for r in results})

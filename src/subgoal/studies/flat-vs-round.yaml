@@ -1,8 +1,10 @@
 name: flat-vs-round
-description: Round (back and forth) vs flat preliminary acquisition, 5,000 samples (thesis §5.2.3, Fig. 5.6).
+description: Round (back and forth) vs flat preliminary acquisition, 5,000 samples (thesis §5.2.3, Fig. 5.6). RCVL as the thesis otherwise (`--preset thesis`).
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+preset: thesis
 episodes: 25000
 set: {agent.preliminary.samples: 5000}
 grid: {agent.preliminary.flat: [false, true]}
+conclusion: "the suggested back and forth technique contributes to the performance ... eventually this gap is closed and both ways converge to similar success rates (§5.2.3)"

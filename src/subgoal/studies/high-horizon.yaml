@@ -1,7 +1,9 @@
 name: high-horizon
-description: RCVL high horizon H_h, the most proposals per episode (thesis §5.3.5, Fig. 5.11; 5 and 8 too low).
+description: RCVL as the thesis (`--preset thesis`) with the high horizon H_h, the most proposals per episode, at 5, 8, 15 and 20 (thesis §5.3.5, Fig. 5.11).
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+preset: thesis
 episodes: 25000
-grid: {agent.high_horizon: [5, 8, 10, 15]}
+grid: {agent.high_horizon: [5, 8, 15, 20]}
+conclusion: "horizon of 5 is too low ... 8 also seems suboptimal ... 15 and 20 behave very similar ... a good choice for the high horizon would be then 15 (§5.3.5)"

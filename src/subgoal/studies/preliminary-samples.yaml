@@ -1,8 +1,9 @@
 name: preliminary-samples
-description: Preliminary acquisition sample size 0 / 1k / 5k / 10k / 20k (thesis §5.3.2, Table 5.3, Fig. 5.8).
+description: Preliminary acquisition sample size 0 / 1k / 5k / 10k / 20k (thesis §5.3.2, Table 5.3, Fig. 5.8). RCVL as the thesis otherwise (`--preset thesis`).
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+preset: thesis
 episodes: 25000
 grid: {agent.preliminary.samples: [0, 1000, 5000, 10000, 20000]}
 thesis:
@@ -11,3 +12,4 @@ thesis:
   rcvl-FourRooms-15x15-samples=5000: "final mean vicinity size 88.5 (Table 5.3)"
   rcvl-FourRooms-15x15-samples=10000: "final mean vicinity size 93.6 (Table 5.3)"
   rcvl-FourRooms-15x15-samples=20000: "final mean vicinity size 96.8 (Table 5.3)"
+conclusion: "asymptotically the different setups converge to similar success rate, although the preliminary acquisition shows its contribution in accelerating the learning (§5.3.2)"

@@ -1,8 +1,9 @@
 name: radius
-description: RCVL vicinity radius 1-5 low runs (thesis §5.3.1, Table 5.2, Fig. 5.7).
+description: RCVL vicinity radius 1-5 low runs (thesis §5.3.1, Table 5.2, Fig. 5.7). RCVL as the thesis otherwise (`--preset thesis`).
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+preset: thesis
 episodes: 25000
 grid: {agent.radius: [1, 2, 3, 4, 5]}
 thesis:
@@ -11,3 +12,4 @@ thesis:
   rcvl-FourRooms-15x15-radius=3: "17.31 steps (Table 5.2)"
   rcvl-FourRooms-15x15-radius=4: "17.24 steps (Table 5.2)"
   rcvl-FourRooms-15x15-radius=5: "17.17 steps (Table 5.2)"
+conclusion: "with radius of 1 we get the same algorithm success rate, less complexity and similar path optimality (§5.3.1)"

@@ -1,7 +1,9 @@
 name: symmetry
-description: RCVL with unidirectional vs symmetric vicinity collection, FourRooms 15x15 (thesis §5.2.1, Figs 5.3-5.4).
+description: RCVL as the thesis (`--preset thesis`, without preliminary acquisition as the thesis's Fig. 5.3) with unidirectional vs symmetric vicinity collection, FourRooms 15x15 (thesis §5.2.1, Figs 5.3-5.4).
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+preset: thesis
 episodes: 25000
 grid: {agent.symmetric: [false, true]}
+conclusion: "the symmetrical collection does not contribute to the algorithm performance ... the default for this property is chosen to be unidirectional collection only (§5.2.1)"
