@@ -21,6 +21,11 @@ FAST = [
 ]
 
 
+def outcome(test: dict) -> dict:
+    """A test.json without what the machine and its load decide: timings, the machine, peak memory."""
+    return {k: v for k, v in test.items() if "wall" not in k and k not in ("machine", "peak_rss_mb")}
+
+
 def metrics_without_wall(run: Path) -> list[dict]:
     rows = list(csv.DictReader((run / "metrics.csv").open()))
     for r in rows:

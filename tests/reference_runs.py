@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 import torch
+from helpers import outcome
 
 HERE = Path(__file__).parent
 DATA = HERE / "data" / "reference"
@@ -68,7 +69,7 @@ def run(name: str, out: Path) -> tuple[list[str], dict]:
     lines = (result.path / "metrics.csv").read_text().splitlines()
     wall = lines[0].split(",").index("wall_seconds")
     rows = [",".join(v for i, v in enumerate(line.split(",")) if i != wall) for line in lines]
-    test = {k: v for k, v in result.test.items() if k != "machine" and "second" not in k and "wall" not in k}
+    test = {k: v for k, v in outcome(result.test).items() if "second" not in k}
     return rows, test
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from helpers import metrics_without_wall, stop_at, train
+from helpers import metrics_without_wall, outcome, stop_at, train
 
 from subgoal.cli import main
 from subgoal.experiments.setup import resolve_config
@@ -81,6 +81,5 @@ def test_evaluation_cadence_never_changes_training(tmp_path, algo):
         extra=["--set", "protocol.eval_every=50", "--set", "protocol.checkpoint_every=50"],
     )
     a, b = (json.loads((r / "test.json").read_text()) for r in (often, rare))
-    assert {k: v for k, v in a.items() if "wall" not in k and k != "success_last_500_eval"} == {
-        k: v for k, v in b.items() if "wall" not in k and k != "success_last_500_eval"
-    }
+    a.pop("success_last_500_eval"), b.pop("success_last_500_eval")
+    assert outcome(a) == outcome(b)

@@ -10,7 +10,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-from helpers import metrics_without_wall, train
+from helpers import metrics_without_wall, outcome, train
 
 import subgoal
 from subgoal.errors import UsageError
@@ -28,9 +28,7 @@ def test_api_train_is_the_cli_run(tmp_path):
     assert list(run.metrics["episode"]) == [25, 50, 75]
     again = subgoal.load(run.path)
     assert again.episodes_trained == 75 and again.config.agent.her.relabels == 1
-    first, second = (
-        {k: v for k, v in again.evaluate(episodes=40, seed=3).items() if "wall" not in k} for _ in range(2)
-    )
+    first, second = (outcome(again.evaluate(episodes=40, seed=3)) for _ in range(2))
     assert first["test_episodes"] == 40 and first == second  # the same draws, the same agent
     with pytest.raises(UsageError, match="unknown config key"):
         subgoal.train("ddqn", "Empty-5x5", episodes=5, out=tmp_path / "bad", **{"agent.q.nope": 1})

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 import pytest
-from helpers import FAST, cli_process, metrics_without_wall, train, train_argv
+from helpers import FAST, cli_process, metrics_without_wall, outcome, train, train_argv
 
 from subgoal.cli import main
 from subgoal.errors import CheckpointError, UsageError
@@ -55,7 +55,7 @@ def test_same_seed_same_metrics_and_different_seed_differs(tmp_path):
     ta, tb = (json.loads((r / "test.json").read_text()) for r in (a, b))
     for key in RESULT_KEYS:
         assert key in ta
-    assert {k: v for k, v in ta.items() if "wall" not in k} == {k: v for k, v in tb.items() if "wall" not in k}
+    assert outcome(ta) == outcome(tb)
 
 
 def test_training_stops_at_the_first_interim_test_that_says_so_and_can_go_on(tmp_path):

@@ -8,11 +8,12 @@ import shutil
 import numpy as np
 import pytest
 import yaml
-from helpers import metrics_without_wall
+from helpers import metrics_without_wall, outcome
 
 from subgoal.cli import main
 from subgoal.errors import UsageError
 from subgoal.experiments.executors import run_trials, trial_dir
+from subgoal.experiments.files import read_json
 from subgoal.experiments.study import load_study, parse_study
 from subgoal.experiments.study_report import improvement_probabilities, interval_estimates, study_report
 
@@ -112,7 +113,7 @@ def test_tiny_study_same_results_on_local_and_ray_backends(tmp_path):
         a, b = trial_dir(local, trial), trial_dir(ray_dir, trial)
         assert metrics_without_wall(a) == metrics_without_wall(b)
         ta, tb = (json.loads((d / "test.json").read_text()) for d in (a, b))
-        assert {k: v for k, v in ta.items() if "wall" not in k} == {k: v for k, v in tb.items() if "wall" not in k}
+        assert outcome(ta) == outcome(tb)
 
 
 def test_resume_skips_finished_trials_and_isolates_a_failure(tmp_path):
@@ -153,6 +154,8 @@ def test_study_command_writes_the_report(tmp_path, capsys):
     report = (out / "report.md").read_text()
     assert "ddqn-her-Empty-5x5-q.lr=0.001" in report and "a thesis figure" in report
     assert 'The thesis concludes: "a thesis conclusion"' in report
+    rss = read_json(out / "trials" / "ddqn-her-Empty-5x5-q.lr=0.001-s0" / "test.json")["peak_rss_mb"]
+    assert 50 < rss < 4096 and f"| {rss:,.0f} |" in report  # one trial a condition: its own
     assert "P(row > column)" in report and (out / "figures" / "learning-curves.png").is_file()
     assert main(["report", str(out), "--out", str(tmp_path / "results.md")]) == 0
     assert (tmp_path / "results.md").read_text() == study_report(out)
@@ -234,7 +237,7 @@ def test_a_longer_run_tested_at_the_horizon_is_adopted_as_the_trial_it_contains(
     assert metrics_without_wall(trial) == metrics_without_wall(exact)
 
     def without_wall(run):
-        return {k: v for k, v in json.loads((run / "test.json").read_text()).items() if "wall" not in k}
+        return outcome(json.loads((run / "test.json").read_text()))
 
     assert without_wall(trial) == without_wall(exact)
     assert main(["study", str(path), "--out", str(tmp_path / "o2"), "--adopt", str(other_seed)]) == 2

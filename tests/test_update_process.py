@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 import torch
-from helpers import metrics_without_wall, train
+from helpers import metrics_without_wall, outcome, train
 
 from subgoal.algorithms import build_algorithm
 from subgoal.cli import main
@@ -42,7 +42,7 @@ def test_a_run_with_the_update_process_is_the_same_run(tmp_path):
     beside = train(tmp_path, "beside", algo="rcvl", env="FourRooms-5x5", episodes=75, extra=sets)
     assert metrics_without_wall(alone) == metrics_without_wall(beside)
     ta, tb = (json.loads((r / "test.json").read_text()) for r in (alone, beside))
-    assert {k: v for k, v in ta.items() if "wall" not in k} == {k: v for k, v in tb.items() if "wall" not in k}
+    assert outcome(ta) == outcome(tb)
     cfg = resolve_config("rcvl", env="FourRooms-5x5")
     expected = identity(cfg, make_world(cfg))
     (_, sa), (_, sb) = (load_checkpoint(latest_checkpoint(r / "checkpoints"), expected) for r in (alone, beside))

@@ -141,7 +141,8 @@ def study_report(study_dir: Path) -> str:
         f"interquartile mean; the test is {results[0]['test_episodes'] if results else '–'} greedy episodes per "
         "trial. Sample efficiency, median over seeds, in training episodes and in environment steps (which "
         "include preliminary acquisition's): where a 50-episode evaluation first reaches 0.9, and the first "
-        "point from which the mean of the last 10 evaluations (500 episodes) stays ≥ 0.95.",
+        "point from which the mean of the last 10 evaluations (500 episodes) stays ≥ 0.95. Wall-clock per 1000 "
+        "training episodes, median over seeds; peak RSS, the largest of the seeds' training processes.",
         "",
     ]
     metrics_of = {
@@ -157,14 +158,15 @@ def study_report(study_dir: Path) -> str:
     lines += [
         "| condition | seeds | test success | success IQM | steps / optimal | mean steps (successes) | optimal "
         "| subgoals | eval ≥ 0.9 at | ≥ 0.95 from | eval ≥ 0.9 at (env steps) | ≥ 0.95 from (env steps) "
-        "| wall s / 1000 ep | thesis |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| wall s / 1000 ep | peak RSS MB | thesis |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for condition in sorted(by_condition):
         rows = by_condition[condition]
         rs = [r for _, r in rows]
         subgoals = [r.get("subgoals_per_episode", float("nan")) for r in rs]
         per_k = np.median([1000 * r["wall_seconds"] / r["episodes_trained"] for r in rs])
+        rss = [r["peak_rss_mb"] for r in rs if "peak_rss_mb" in r]  # tests written before 2026-12-17 lack it
         reach, stay = np.array([sample_efficiency(trial_dir(study_dir, t)) for t, _ in rows]).T
         steps = [sample_efficiency(trial_dir(study_dir, t), unit="env_steps") for t, _ in rows]
         reach_steps, stay_steps = np.array(steps).T
@@ -179,6 +181,7 @@ def study_report(study_dir: Path) -> str:
             f"| {'–' if np.isnan(subgoals).all() else f'{np.nanmean(subgoals):.2f}'} "
             f"| {_median_episode(reach)} | {_median_episode(stay)} "
             f"| {_median_episode(reach_steps)} | {_median_episode(stay_steps)} | {per_k:.1f} "
+            f"| {f'{max(rss):,.0f}' if rss else '–'} "
             f"| {thesis.get(condition, '–')} |"
         )
     by_world: dict[str, list[str]] = defaultdict(list)

@@ -345,10 +345,19 @@ class Trainer:
             "test_wall_seconds": round(time.perf_counter() - tic, 2),
             "env_steps": self.env_steps,
             "machine": machine(),  # where this process trained and tested (a resumed run: its last part)
+            "peak_rss_mb": peak_rss_mb(),  # this process's (a resumed run: since its last resume)
         }
         if write:
             atomic_write_json(self.out / "test.json", result)
         return result
+
+
+def peak_rss_mb() -> float:
+    """The most resident memory this process has held (an update process holds its own)."""
+    import resource
+
+    kilobytes = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # Linux: kB
+    return round(kilobytes / 1024, 1)
 
 
 def _last_eval_success(path: Path, rows: int) -> float:
