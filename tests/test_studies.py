@@ -14,6 +14,7 @@ from subgoal.cli import main
 from subgoal.errors import UsageError
 from subgoal.experiments.executors import run_trials, trial_dir
 from subgoal.experiments.files import read_json
+from subgoal.experiments.report import machine
 from subgoal.experiments.study import load_study, parse_study
 from subgoal.experiments.study_report import improvement_probabilities, interval_estimates, study_report
 
@@ -154,6 +155,7 @@ def test_study_command_writes_the_report(tmp_path, capsys):
     report = (out / "report.md").read_text()
     assert "ddqn-her-Empty-5x5-q.lr=0.001" in report and "a thesis figure" in report
     assert 'The thesis concludes: "a thesis conclusion"' in report
+    assert f"trials tested 2 on {machine()}." in report  # the trials' machine, as their test.json names it
     rss = read_json(out / "trials" / "ddqn-her-Empty-5x5-q.lr=0.001-s0" / "test.json")["peak_rss_mb"]
     assert 50 < rss < 4096 and f"| {rss:,.0f} |" in report  # one trial a condition: its own
     assert "P(row > column)" in report and (out / "figures" / "learning-curves.png").is_file()

@@ -150,7 +150,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
     text = table(args.runs, args.test_file)
     print(
         "Mean over seeds with a 95% percentile-bootstrap interval of the mean (with 2-4 seeds, the range of the "
-        f"seeds instead); machine: {machine()}.\n"
+        f"seeds instead); reported on {machine()} (each run's test.json names where it ran).\n"
     )
     print(text)
     return 0

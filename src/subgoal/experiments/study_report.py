@@ -21,7 +21,7 @@ from subgoal.experiments.config import load_yaml
 from subgoal.experiments.executors import trial_dir
 from subgoal.experiments.files import read_json
 from subgoal.experiments.plots import bootstrap_band, read_metrics
-from subgoal.experiments.report import machine, sample_efficiency
+from subgoal.experiments.report import sample_efficiency
 from subgoal.experiments.study import Study, parse_study
 
 BOOTSTRAP_REPS = 2000
@@ -135,7 +135,7 @@ def study_report(study_dir: Path) -> str:
     episodes = sorted({r["episodes_trained"] for r in results})
     lines += [
         f"{len(results)} of {len(study.trials)} trials finished; episodes per trial {', '.join(map(str, episodes))}; "
-        f"{wall / 60:.0f} min of training in all; machine: {machine()}. Each figure: mean over seeds "
+        f"{wall / 60:.0f} min of training in all; {_machines(results)}. Each figure: mean over seeds "
         f"[95% stratified-bootstrap interval, rliable, {BOOTSTRAP_REPS} resamples] with 5 seeds or more; with "
         "fewer, the mean and the range of the seeds (such an interval would be about that range); IQM the "
         f"interquartile mean; the test is {results[0]['test_episodes'] if results else '–'} greedy episodes per "
@@ -225,6 +225,16 @@ def study_report(study_dir: Path) -> str:
     if missing:
         lines += ["", f"Not finished: {', '.join(t.name for t in missing)}"]
     return "\n".join(lines) + "\n"
+
+
+def _machines(results: list[dict]) -> str:
+    """Where the trials were tested, as their test.json files name it (older ones do not)."""
+    named = sorted({r["machine"] for r in results if "machine" in r})
+    unnamed = sum("machine" not in r for r in results)
+    parts = [f"{sum(r.get('machine') == m for r in results)} on {m}" for m in named]
+    if unnamed:
+        parts.append(f"{unnamed} on a machine their test.json does not name")
+    return "trials tested " + "; ".join(parts) if parts else "no trial finished"
 
 
 def _equal_interaction(study_dir: Path, by_condition, world: str, names: list[str]) -> list[str]:
