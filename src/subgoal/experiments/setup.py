@@ -54,9 +54,9 @@ def resolve_config(
     if preset not in entry.presets:
         raise UsageError(f"unknown preset {preset!r} for {algo}; choose one of {', '.join(entry.presets)}")
 
-    def layered(sized: dict[str, Any]) -> TrainConfig:
+    def layered(derived: dict[str, Any]) -> TrainConfig:
         cfg = TrainConfig(algo=algo, agent=entry.default_config())
-        apply(cfg, dotted_to_nested(sized))
+        apply(cfg, dotted_to_nested(derived))
         apply(cfg, dotted_to_nested(entry.presets[preset]))
         for path in files:
             data = load_yaml(path)
@@ -73,11 +73,11 @@ def resolve_config(
         return cfg
 
     cfg = layered({})
-    sized = {} if preset in UNSIZED_PRESETS else sized_defaults(resolve_layout(cfg.env), entry.cls.hierarchical)
+    derived = {} if preset in UNSIZED_PRESETS else sized_defaults(resolve_layout(cfg.env), entry.cls.hierarchical)
     if alone:
-        sized |= machine_defaults(cfg, entry.cls.hierarchical)
-    if sized:  # the world (and device) is known only once everything is read: read it again over them
-        cfg = layered(sized)
+        derived |= machine_defaults(cfg, entry.cls.hierarchical)
+    if derived:  # the world and device are known only once everything is read: read it again over them
+        cfg = layered(derived)
     cfg.env = canonical_env(cfg.env)
     try:
         cfg.validate()

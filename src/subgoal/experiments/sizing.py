@@ -27,8 +27,9 @@ from subgoal.worlds import Layout
 REFERENCE_DIAMETER = 28  # FourRooms-15x15, the world of Tables A.1-A.4
 REFERENCE_HIGH_HORIZON = 15  # Table A.2
 REFERENCE_STEP_LIMIT = 120  # FourRooms-15x15's 4 * (15 + 15)
-# FourRooms-31x31, RCVL seed 0 at 25k on its own test draws: 0.974 with H_h = 33 proposals, 0.998
-# with 66, 1.000 with 132 (benchmarks/proposal_budget.py; docs/results.md, long horizons)
+# FourRooms-31x31, RCVL at 25k on their own test draws (benchmarks/proposal_budget.py): seed 0 of
+# session 9, 0.974 with H_h = 33 proposals, 0.998 with 66; then, held out, the scale study's three
+# seeds, 0.976-0.981 with 33, 0.999-1.000 with 66 (results/runs/long-horizons/probes)
 TEST_BUDGET_FACTOR = 2
 UNSIZED_PRESETS = ("thesis", "original")
 
