@@ -25,19 +25,11 @@ from collections import defaultdict
 from concurrent.futures import ThreadPoolExecutor
 
 import torch
-from train_speed import matmul_gflops  # this folder: the scripts run as files
+from train_speed import macs, matmul_gflops  # this folder: the scripts run as files
 
 from subgoal.algorithms import build_algorithm
 from subgoal.experiments.setup import resolve_config
 from subgoal.experiments.trainer import make_world
-from subgoal.learners.networks import EnsembleMLP
-
-
-def macs(net: torch.nn.Module) -> int:
-    """Multiply-adds of one sample through ``net``'s linear layers (an ensemble's members summed)."""
-    if isinstance(net, EnsembleMLP):
-        return sum(w.numel() for w in net.weights)
-    return sum(m.in_features * m.out_features for m in net.modules() if isinstance(m, torch.nn.Linear))
 
 
 def update_flops(algo) -> tuple[float, float]:

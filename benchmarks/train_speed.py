@@ -21,6 +21,7 @@ import torch
 from subgoal.algorithms import build_algorithm
 from subgoal.experiments.setup import resolve_config
 from subgoal.experiments.trainer import make_world
+from subgoal.learners.networks import EnsembleMLP
 
 
 def matmul_gflops(n: int = 2048, repeats: int = 7) -> float:
@@ -34,11 +35,16 @@ def matmul_gflops(n: int = 2048, repeats: int = 7) -> float:
     return 2 * n**3 / statistics.median(times) / 1e9
 
 
+def macs(net: torch.nn.Module) -> int:
+    """Multiply-adds of one sample through ``net``'s linear layers (an ensemble's members summed)."""
+    if isinstance(net, EnsembleMLP):
+        return sum(w.numel() for w in net.weights)
+    return sum(m.in_features * m.out_features for m in net.modules() if isinstance(m, torch.nn.Linear))
+
+
 def step_flops(agent) -> float:
-    """Multiply-adds of one gradient step: online forward with backward (x3), online and target on s'."""
-    macs = sum(m.in_features * m.out_features for m in agent.q if isinstance(m, torch.nn.Linear))
-    batch = agent.cfg.batch_size
-    return 2 * macs * batch * (1 + 2 + 1 + 1)
+    """FLOPs of one gradient step: online forward with backward (x3), online and target on s'."""
+    return 2 * macs(agent.q) * agent.cfg.batch_size * (1 + 2 + 1 + 1)
 
 
 def time_gradient_steps(agent, n: int = 200) -> float:
