@@ -117,6 +117,9 @@ def test_resume_after_sigkill_matches_an_uninterrupted_run(tmp_path):
     assert not (out / "test.json").exists(), "the run finished before it could be killed"
     assert main(["train", "--resume", str(out), "--quiet"]) == 0
     assert metrics_without_wall(out) == metrics_without_wall(reference)
+    diagnostics = (out / "diagnostics.csv").read_text()
+    assert diagnostics == (reference / "diagnostics.csv").read_text()  # rows after the checkpoint dropped
+    assert diagnostics.splitlines()[0] == "episode,replay_size" and len(diagnostics.splitlines()) == 1 + 150 // 25
     ref, res = (json.loads((r / "test.json").read_text()) for r in (reference, out))
     assert res["success_rate"] == ref["success_rate"] and res["mean_steps"] == ref["mean_steps"]
 

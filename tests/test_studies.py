@@ -12,6 +12,7 @@ from helpers import metrics_without_wall, outcome
 
 from subgoal.cli import main
 from subgoal.errors import UsageError
+from subgoal.experiments.claims import Claim, difference_interval, judge
 from subgoal.experiments.executors import run_trials, trial_dir
 from subgoal.experiments.files import read_json
 from subgoal.experiments.report import machine
@@ -32,6 +33,9 @@ TINY = {
     },
     "grid": {"agent.q.lr": [0.0003, 0.001]},
 }
+
+
+CLAIM = {"says": "x", "metric": "test_success", "a": "q.lr=0.001", "b": "q.lr=0.0003", "expect": "greater"}
 
 
 def write_study(tmp_path, spec, name="study.yaml"):
@@ -83,6 +87,7 @@ def test_the_thesis_studies_run_the_thesis_preset_and_quote_its_conclusion(name)
     assert len(study.trials) == trials and {t.preset for t in study.trials} == {"thesis"}
     assert {t.episodes for t in study.trials} == {25_000} and {t.env for t in study.trials} == {"FourRooms-15x15"}
     assert section in study.spec["conclusion"] and section in study.description
+    assert study.claims  # the conclusion as checks the report judges
 
 
 @pytest.mark.parametrize(
@@ -94,6 +99,11 @@ def test_the_thesis_studies_run_the_thesis_preset_and_quote_its_conclusion(name)
         ({"algos": []}, "empty grid"),
         ({"grid": {"agent.q.lr": []}}, "non-empty lists"),
         ({"set": {"agent.q.nope": 1}}, "unknown config key 'agent.q.nope'"),
+        ({"thesis": {"ddqn-her-Empty-5x5-lr=1": "x"}}, "'ddqn-her-Empty-5x5-lr=1' is none of them"),
+        ({"claims": [{**CLAIM, "a": "q.lr=0.5"}]}, "'q.lr=0.5' names no condition"),
+        ({"claims": [{**CLAIM, "metric": "fun"}]}, "unknown metric 'fun'"),
+        ({"claims": [{**CLAIM, "expect": "bigger"}]}, "expect must be one of greater, less, equal"),
+        ({"claims": [{k: v for k, v in CLAIM.items() if k != "b"}]}, "missing key 'b'"),
     ],
 )
 def test_bad_study_files_are_refused_before_anything_runs(tmp_path, capsys, change, message):
@@ -144,20 +154,41 @@ def test_study_command_writes_the_report(tmp_path, capsys):
         tmp_path,
         {
             **TINY,
-            "seeds": 1,
+            "seeds": 2,
             "grid": {"agent.q.lr": [0.0003, 0.001]},
             "thesis": {"ddqn-her-Empty-5x5-q.lr=0.001": "a thesis figure"},
             "conclusion": "a thesis conclusion",
+            "claims": [
+                {"says": "the rate does not matter", "metric": "test_success", "a": "q.lr=0.001", "b": "q.lr=0.0003"}
+                | {"expect": "equal"}
+            ],
         },
     )
     out = tmp_path / "out"
     assert main(["study", str(path), "--out", str(out), "--workers", "2"]) == 0
     report = (out / "report.md").read_text()
+    success = {
+        lr: [
+            read_json(out / "trials" / f"ddqn-her-Empty-5x5-q.lr={lr}-s{s}" / "test.json")["success_rate"]
+            for s in (0, 1)
+        ]
+        for lr in ("0.001", "0.0003")
+    }
+    diff, low, high = difference_interval(success["0.001"], success["0.0003"])
+    row = next(line for line in report.splitlines() if line.startswith("| the rate does not matter |"))
+    assert f"{np.mean(success['0.001']):.3f} vs {np.mean(success['0.0003']):.3f}" in row
+    assert f"a − b = {diff:+.3f} [{low:+.3f}, {high:+.3f}]; 2 seeds" in row
+    assert row.endswith(f"| **{'holds' if low <= 0 <= high else 'does not hold'}** |")
+    capsys.readouterr()
+    assert main(["report", "--claims", str(out)]) == 0
+    assert f"| tiny | {row[2:]}" in capsys.readouterr().out
     assert "ddqn-her-Empty-5x5-q.lr=0.001" in report and "a thesis figure" in report
     assert 'The thesis concludes: "a thesis conclusion"' in report
-    assert f"trials tested 2 on {machine()}." in report  # the trials' machine, as their test.json names it
-    rss = read_json(out / "trials" / "ddqn-her-Empty-5x5-q.lr=0.001-s0" / "test.json")["peak_rss_mb"]
-    assert 50 < rss < 4096 and f"| {rss:,.0f} |" in report  # one trial a condition: its own
+    assert f"trials tested 4 on {machine()}." in report  # the trials' machine, as their test.json names it
+    rss = max(
+        read_json(out / "trials" / f"ddqn-her-Empty-5x5-q.lr=0.001-s{s}" / "test.json")["peak_rss_mb"] for s in (0, 1)
+    )
+    assert 50 < rss < 4096 and f"| {rss:,.0f} |" in report  # the largest of the condition's trials
     assert "P(row > column)" in report and (out / "figures" / "learning-curves.png").is_file()
     assert main(["report", str(out), "--out", str(tmp_path / "results.md")]) == 0
     assert (tmp_path / "results.md").read_text() == study_report(out)
@@ -286,3 +317,19 @@ def test_three_seeds_are_shown_as_their_range_not_as_an_interval():
     assert _fmt(est, values=three) == "0.476 (3 seeds: 0.344–0.622)"
     five = [0.96, 0.97, 0.98, 0.99, 1.0]
     assert "[" in _cell(five, np.random.default_rng(0)) and "seeds" not in _cell(five, np.random.default_rng(0))
+
+
+def test_a_claim_holds_fails_or_is_within_noise_by_the_interval_of_the_difference():
+    def claim(expect):
+        return Claim("x", "test_success", "a", "b", expect)
+
+    clear = difference_interval([0.90, 0.92, 0.91], [0.80, 0.81, 0.79])
+    overlap = difference_interval([0.90, 0.80, 0.85], [0.86, 0.84, 0.88])
+    assert clear[0] == pytest.approx(0.11) and 0 < clear[1] < clear[0] < clear[2]
+    assert overlap[1] < 0 < overlap[2]
+    assert judge(claim("greater"), *clear[1:]) == "holds"
+    assert judge(claim("less"), *clear[1:]) == "does not hold"
+    assert judge(claim("greater"), *overlap[1:]) == "within noise"
+    assert judge(claim("equal"), *overlap[1:]) == "holds"
+    assert judge(claim("equal"), *clear[1:]) == "does not hold"
+    assert difference_interval([0.9, 0.8], [0.7, 0.6]) == difference_interval([0.9, 0.8], [0.7, 0.6])  # seeded

@@ -139,6 +139,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if not args.runs:
         print("subgoal report: error: give a study directory or run directories", file=sys.stderr)
         return 2
+    if args.claims:
+        from subgoal.experiments.study_report import claims_summary
+
+        print(claims_summary(args.runs), end="")
+        return 0
     if len(args.runs) == 1 and (args.runs[0] / "study.yaml").is_file():
         text = study_report(args.runs[0])
         (args.runs[0] / "report.md").write_text(text)
@@ -308,6 +313,9 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--machine", action="store_true", help="print the machine line the reports carry")
     p.add_argument("--test-file", default="test.json", help="runs: which test to report, e.g. test-ep25000.json")
     p.add_argument("--out", type=Path, help="study: also write the report here (e.g. docs/results.md)")
+    p.add_argument(
+        "--claims", action="store_true", help="study directories: one table of their claims of the thesis, judged"
+    )
     p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("study", help="run a study file: a grid of trials, multi-seed, resumable")

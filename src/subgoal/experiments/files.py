@@ -50,12 +50,13 @@ def atomic_write_json(path: Path, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
 
 
-def read_metric_rows(path: Path) -> list[dict]:
-    """The rows of a metrics.csv; a file that is not one is one line naming it."""
+def read_metric_rows(path: Path, numeric: tuple[str, ...] = ("episode", "success_rate")) -> list[dict]:
+    """The rows of a metrics.csv (or a diagnostics.csv: ``numeric=("episode",)``); a file that is not
+    one is one line naming it."""
     try:
         rows = list(csv.DictReader(io.StringIO(read_text(path, "metrics file"))))
         for row in rows:
-            int(row["episode"]), float(row["success_rate"])
+            int(row["episode"]), [float(row[k]) for k in numeric]
     except (KeyError, TypeError, ValueError, csv.Error):
         raise UsageError(f"{str(path)!r} is not a metrics file of a subgoal run (unreadable rows)") from None
     return rows

@@ -3,6 +3,7 @@ runs of one algorithm and world pooled as a mean with a 95% bootstrap band."""
 
 from __future__ import annotations
 
+import warnings
 from collections import defaultdict
 from pathlib import Path
 
@@ -15,13 +16,26 @@ X_AXES = (("episode", "training episodes"), ("env_steps", "environment steps"), 
 
 
 def read_metrics(run: Path) -> dict[str, np.ndarray]:
+    """A run's evaluations, column by column, with its diagnostics.csv columns (RCVL's vicinity size, ...)
+    where it has one: NaN at an evaluation it has no row for (a run resumed from before the file existed)."""
     path = Path(run) / "metrics.csv"
     if not path.is_file():
         raise UsageError(f"{str(run)!r} has no metrics.csv")
     rows = read_metric_rows(path)
     if not rows:
         raise UsageError(f"{str(run)!r} has no evaluations yet")
-    return {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]}
+    columns = {k: np.array([_number(r[k]) for r in rows]) for k in rows[0]}
+    extra = Path(run) / "diagnostics.csv"
+    if extra.is_file():
+        by_episode = {int(r["episode"]): r for r in read_metric_rows(extra, numeric=("episode",))}
+        names = next(iter(by_episode.values())).keys() - {"episode"} if by_episode else ()
+        for name in sorted(names):
+            columns[name] = np.array([_number(by_episode.get(int(e), {}).get(name, "")) for e in columns["episode"]])
+    return columns
+
+
+def _number(text: str) -> float:
+    return float(text) if text != "" else np.nan
 
 
 def run_label(run: Path) -> str:
@@ -33,12 +47,14 @@ def run_label(run: Path) -> str:
 
 def bootstrap_band(curves: np.ndarray, rng: np.random.Generator, n_boot: int = 2000, level: float = 0.95):
     """Mean over runs (axis 0) and a percentile-bootstrap interval of that mean."""
-    mean = np.nanmean(curves, axis=0)
-    if len(curves) < 2:
-        return mean, mean, mean
-    picks = rng.integers(len(curves), size=(n_boot, len(curves)))
-    boot = np.nanmean(curves[picks], axis=1)
-    lo, hi = np.nanpercentile(boot, [50 * (1 - level), 50 * (1 + level)], axis=0)
+    with warnings.catch_warnings():  # an evaluation where no run has a value (no low run yet) stays NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        mean = np.nanmean(curves, axis=0)
+        if len(curves) < 2:
+            return mean, mean, mean
+        picks = rng.integers(len(curves), size=(n_boot, len(curves)))
+        boot = np.nanmean(curves[picks], axis=1)
+        lo, hi = np.nanpercentile(boot, [50 * (1 - level), 50 * (1 + level)], axis=0)
     return mean, lo, hi
 
 

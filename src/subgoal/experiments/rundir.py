@@ -24,6 +24,7 @@ RUN_FILES = (
     LOCK,
     "config.yaml",
     "metrics.csv",
+    "diagnostics.csv",
     "map.txt",
     "test.json",
     "test-ep*.json",

@@ -17,6 +17,7 @@ A study file::
                                        # or a list of points [{agent.radius: 1, agent.symmetric: true}, ...]
     thesis: {...}                      # optional, the thesis's figures for the report
     conclusion: "..."                  # optional, the thesis's stated conclusion, quoted in the report
+    claims: [...]                      # optional, that conclusion as checks with verdicts (claims.py)
 
 Everything is checked (keys, algorithms, worlds, every trial's configuration)
 before anything runs.
@@ -32,6 +33,7 @@ from typing import Any
 import yaml
 
 from subgoal.errors import UsageError
+from subgoal.experiments.claims import parse_claims
 from subgoal.experiments.config import TrainConfig, dotted_to_nested, load_yaml
 
 STUDY_KEYS = {
@@ -48,6 +50,7 @@ STUDY_KEYS = {
     "grid",
     "thesis",
     "conclusion",
+    "claims",
 }
 
 
@@ -89,6 +92,16 @@ class Study:
     trials: list[Trial]
     thesis: dict
     spec: dict
+    claims: list = field(default_factory=list)  # claims.Claim
+
+    @property
+    def conditions(self) -> list[str]:
+        return conditions_of(self.trials)
+
+
+def conditions_of(trials: list[Trial]) -> list[str]:
+    """The trials' conditions in the order of the study file."""
+    return list(dict.fromkeys(t.condition for t in trials))
 
 
 def _seeds(value, where: str) -> list[int]:
@@ -185,7 +198,16 @@ def parse_study(spec: dict, source: str = "study") -> Study:
             trial.config()
         except UsageError as exc:
             raise UsageError(f"{source}: trial {trial.name}: {exc}") from None
-    return Study(spec["name"], spec.get("description", ""), trials, spec.get("thesis") or {}, spec)
+    conditions = conditions_of(trials)
+    thesis = spec.get("thesis") or {}
+    if not isinstance(thesis, dict) or any(k not in conditions for k in thesis):
+        bad = next((k for k in thesis if k not in conditions), None) if isinstance(thesis, dict) else None
+        raise UsageError(
+            f"{source}: 'thesis' must map conditions of the study to text"
+            + (f"; {bad!r} is none of them ({', '.join(conditions)})" if bad else "")
+        )
+    claims = parse_claims(spec.get("claims"), conditions, source)
+    return Study(spec["name"], spec.get("description", ""), trials, thesis, spec, claims)
 
 
 def load_study(path: str | Path) -> Study:

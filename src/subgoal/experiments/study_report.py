@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from subgoal.errors import UsageError
+from subgoal.experiments.claims import METRICS
 from subgoal.experiments.config import load_yaml
 from subgoal.experiments.executors import trial_dir
 from subgoal.experiments.files import read_json
@@ -155,11 +156,17 @@ def study_report(study_dir: Path) -> str:
         for name, f in metrics_of.items()
     }
     thesis = study.thesis or {}
+    final_vicinity = {
+        t.name: METRICS["vicinity_size"][1](trial_dir(study_dir, t), r, None)
+        for rows in by_condition.values()
+        for t, r in rows
+    }
+    vicinity = any(np.isfinite(v) for v in final_vicinity.values())
     lines += [
         "| condition | seeds | test success | success IQM | steps / optimal | mean steps (successes) | optimal "
         "| subgoals | eval ≥ 0.9 at | ≥ 0.95 from | eval ≥ 0.9 at (env steps) | ≥ 0.95 from (env steps) "
-        "| wall s / 1000 ep | peak RSS MB | thesis |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| wall s / 1000 ep | peak RSS MB |" + (" final vicinity |" if vicinity else "") + " thesis |",
+        "|---" * (16 if vicinity else 15) + "|",
     ]
     for condition in sorted(by_condition):
         rows = by_condition[condition]
@@ -182,7 +189,8 @@ def study_report(study_dir: Path) -> str:
             f"| {_median_episode(reach)} | {_median_episode(stay)} "
             f"| {_median_episode(reach_steps)} | {_median_episode(stay_steps)} | {per_k:.1f} "
             f"| {f'{max(rss):,.0f}' if rss else '–'} "
-            f"| {thesis.get(condition, '–')} |"
+            + (f"| {_mean_of_finite([final_vicinity[t.name] for t, _ in rows])} " if vicinity else "")
+            + f"| {thesis.get(condition, '–')} |"
         )
     by_world: dict[str, list[str]] = defaultdict(list)
     for condition, rows in by_condition.items():
@@ -208,6 +216,7 @@ def study_report(study_dir: Path) -> str:
         for x in names:
             cells = ["–" if x == y else "{:.2f} [{:.2f}, {:.2f}]".format(*probs[(x, y)]) for y in names]
             lines.append(f"| {x} | " + " | ".join(cells) + " |")
+    lines += _claims_section(study_dir, study, by_condition)
     figure = _curves(study_dir, study, by_condition)
     if figure:
         lines += ["", f"![learning curves]({figure.relative_to(study_dir)})"]
@@ -225,6 +234,84 @@ def study_report(study_dir: Path) -> str:
     if missing:
         lines += ["", f"Not finished: {', '.join(t.name for t in missing)}"]
     return "\n".join(lines) + "\n"
+
+
+def study_verdicts(study_dir: Path, study: Study | None = None, by_condition=None) -> list:
+    """Each claim of the study judged on its finished trials (None where too few have finished)."""
+    from subgoal.experiments.claims import verdict
+
+    study_dir = Path(study_dir)
+    study = study or load_study_dir(study_dir)
+    if by_condition is None:
+        by_condition = defaultdict(list)
+        for trial in study.trials:
+            if (trial_dir(study_dir, trial) / "test.json").is_file():
+                by_condition[trial.condition].append((trial, read_json(trial_dir(study_dir, trial) / "test.json")))
+    out = []
+    for claim in study.claims:
+        read = METRICS[claim.metric][1]
+        values = {
+            c: [read(trial_dir(study_dir, t), test, claim.until) for t, test in by_condition.get(c, [])]
+            for c in (claim.a, claim.b)
+        }
+        out.append((claim, verdict(claim, values)))
+    return out
+
+
+def verdict_cells(claim, result) -> list[str]:
+    """ours (a, b, a - b [interval]) and the verdict, as table cells."""
+    if result is None:
+        return ["not enough finished trials (two a condition)", "–"]
+    n = min(len(result.a_values), len(result.b_values))
+    few = f"; {n} seeds: about the seeds' range" if n < MIN_SEEDS_FOR_INTERVAL else ""
+    return [
+        f"{claim.describe()}: {np.mean(result.a_values):.3f} vs {np.mean(result.b_values):.3f}, "
+        f"a − b = {result.difference:+.3f} [{result.low:+.3f}, {result.high:+.3f}]{few}",
+        f"**{result.verdict}**",
+    ]
+
+
+def _claims_section(study_dir: Path, study: Study, by_condition) -> list[str]:
+    if not study.claims:
+        return []
+    lines = [
+        "",
+        "The thesis's conclusion, claim by claim (src/subgoal/experiments/claims.py: the difference of the means "
+        "over seeds, a − b, with a 95% bootstrap interval; holds / does not hold / within noise):",
+        "",
+        "| the thesis says | a | b | ours | verdict |",
+        "|---|---|---|---|---|",
+    ]
+    for claim, result in study_verdicts(study_dir, study, by_condition):
+        short = [_grid_point(study, c) for c in (claim.a, claim.b)]
+        lines.append(f"| {claim.says} | {short[0]} | {short[1]} | " + " | ".join(verdict_cells(claim, result)) + " |")
+    return lines
+
+
+def _mean_of_finite(values: list[float]) -> str:
+    finite = [v for v in values if np.isfinite(v)]
+    if not finite:
+        return "–"
+    return f"{np.mean(finite):.1f}" + ("" if len(finite) == len(values) else f" ({len(finite)} of {len(values)})")
+
+
+def claims_summary(study_dirs: list[Path]) -> str:
+    """Every claim of the given studies in one table: the thesis's words, ours, the verdict."""
+    lines = ["| study | the thesis says | a | b | ours | verdict |", "|---|---|---|---|---|---|"]
+    for study_dir in study_dirs:
+        study = load_study_dir(study_dir)
+        for claim, result in study_verdicts(study_dir, study):
+            points = " | ".join(_grid_point(study, c) for c in (claim.a, claim.b))
+            lines.append(
+                f"| {study.name} | {claim.says} | {points} | " + " | ".join(verdict_cells(claim, result)) + " |"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def _grid_point(study: Study, condition: str) -> str:
+    """A condition's name without its algorithm and world: the grid point."""
+    trial = next(t for t in study.trials if t.condition == condition)
+    return condition.removeprefix(f"{trial.algo}-{Path(trial.env).stem}-")
 
 
 def _machines(results: list[dict]) -> str:
@@ -269,7 +356,18 @@ def _median_episode(episodes: np.ndarray) -> str:
     return f"{median:,.0f}" + ("" if len(reached) == len(episodes) else f" ({len(reached)} of {len(episodes)})")
 
 
+# The curves a study figure shows where its trials record them (flat learners have no low level;
+# only RCVL has a vicinity; runs from before diagnostics.csv have no vicinity curve).
+CURVES = (
+    ("success_rate", "evaluation success (50 episodes)"),
+    ("low_success", "low-level success"),
+    ("subgoals_per_episode", "subgoals per episode"),
+    ("vicinity_mean_size", "mean vicinity size (poses)"),
+)
+
+
 def _curves(study_dir: Path, study: Study, by_condition) -> Path | None:
+    """One row of panels per world and x axis (training episodes, environment steps), one panel per curve."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -278,32 +376,34 @@ def _curves(study_dir: Path, study: Study, by_condition) -> Path | None:
     envs = sorted({t.env for rows in by_condition.values() for t, _ in rows})
     if not envs:
         return None
+    runs = {t.name: read_metrics(trial_dir(study_dir, t)) for rows in by_condition.values() for t, _ in rows}
+    shown = [
+        (key, label) for key, label in CURVES if any(np.isfinite(r.get(key, [np.nan])).any() for r in runs.values())
+    ]
     rng = np.random.default_rng(0)
-    fig, axes = plt.subplots(2, len(envs), figsize=(5.5 * len(envs), 7.2), squeeze=False)
-    for column, env in enumerate(envs):
-        for ax, x_key, x_label in (
-            (axes[0, column], "episode", "training episodes"),
-            (axes[1, column], "env_steps", "environment steps"),
-        ):
-            for condition in sorted(by_condition):
-                rows = [(t, r) for t, r in by_condition[condition] if t.env == env]
-                if not rows:
-                    continue
-                curves = [read_metrics(trial_dir(study_dir, t)) for t, _ in rows]
-                top = min(c[x_key][-1] for c in curves)
-                grid = np.linspace(max(c[x_key][0] for c in curves), top, 200)
-                stacked = np.stack([np.interp(grid, c[x_key], c["success_rate"]) for c in curves])
-                mean, lo, hi = bootstrap_band(stacked, rng)
-                (line,) = ax.plot(grid, mean, label=f"{condition} (n={len(rows)})")
-                ax.fill_between(grid, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
-            ax.set_title(Path(env).stem)
-            ax.set_xlabel(x_label)
-            ax.set_ylabel("evaluation success (50 episodes)")
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=7, loc="lower right")
+    fig, axes = plt.subplots(2 * len(envs), len(shown), figsize=(4.6 * len(shown), 3.4 * 2 * len(envs)), squeeze=False)
+    for e, env in enumerate(envs):
+        for r, (x_key, x_label) in enumerate((("episode", "training episodes"), ("env_steps", "environment steps"))):
+            for ax, (y_key, y_label) in zip(axes[2 * e + r], shown):
+                for condition in sorted(by_condition):
+                    curves = [runs[t.name] for t, _ in by_condition[condition] if t.env == env]
+                    curves = [c for c in curves if np.isfinite(c.get(y_key, [np.nan])).any()]
+                    if not curves:
+                        continue
+                    grid = np.linspace(max(c[x_key][0] for c in curves), min(c[x_key][-1] for c in curves), 200)
+                    stacked = np.stack([np.interp(grid, c[x_key], c[y_key]) for c in curves])
+                    mean, lo, hi = bootstrap_band(stacked, rng)
+                    (line,) = ax.plot(grid, mean, label=f"{condition} (n={len(curves)})")
+                    ax.fill_between(grid, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
+                ax.set_title(Path(env).stem, fontsize=9)
+                ax.set_xlabel(x_label)
+                ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
+                ax.set_ylabel(y_label)
+                ax.grid(alpha=0.3)
+            axes[2 * e + r, 0].legend(fontsize=6, loc="lower right")
     fig.tight_layout()
     out = Path(study_dir) / "figures" / "learning-curves.png"
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    fig.savefig(out, dpi=90)
     plt.close(fig)
     return out

@@ -5,6 +5,7 @@ Run directory::
 
     config.yaml      resolved configuration
     metrics.csv      one row per evaluation
+    diagnostics.csv  the algorithm's own numbers at each evaluation (RCVL's vicinity size, replay sizes)
     events.*         TensorBoard scalars
     checkpoints/     the newest checkpoint (see checkpoint.py)
     test.json        the final test
@@ -81,6 +82,7 @@ RESULT_KEYS = [
 
 
 MAP_FILE = "map.txt"
+DIAGNOSTICS_FILE = "diagnostics.csv"
 
 
 def run_layout(cfg: TrainConfig, out: Path | None = None) -> Layout:
@@ -166,6 +168,7 @@ class Trainer:
             if is_map_path(cfg.env):
                 atomic_write_text(out / MAP_FILE, trainer.world.layout.to_ascii())
             atomic_write_text(out / "metrics.csv", ",".join(METRIC_COLUMNS) + "\n")
+            atomic_write_text(out / DIAGNOSTICS_FILE, ",".join(trainer._diagnostic_columns()) + "\n")
         except OSError as exc:
             trainer.release()
             raise UsageError(f"cannot write the run directory {str(out)!r}: {exc.strerror}") from None
@@ -222,16 +225,22 @@ class Trainer:
         self.env_steps = int(state["env_steps"])
         self.wall_seconds = float(state["wall_seconds"])
 
+    def _diagnostic_columns(self) -> list[str]:
+        return ["episode", *sorted(self.algo.diagnostics())]
+
     def _truncate_metrics(self) -> None:
-        """Drop metric rows written after the checkpoint we resume from."""
-        path = self.out / "metrics.csv"
-        rows = read_metric_rows(path) if path.is_file() else []
-        kept = [r for r in rows if int(r["episode"]) <= self.episode]
-        buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=METRIC_COLUMNS)
-        writer.writeheader()
-        writer.writerows(kept)
-        atomic_write_text(path, buf.getvalue())
+        """Drop metric and diagnostic rows written after the checkpoint we resume from (a run begun
+        before diagnostics.csv existed gets one from here on)."""
+        for path, columns, numeric in (
+            (self.out / "metrics.csv", METRIC_COLUMNS, ("episode", "success_rate")),
+            (self.out / DIAGNOSTICS_FILE, self._diagnostic_columns(), ("episode",)),
+        ):
+            rows = read_metric_rows(path, numeric) if path.is_file() else []
+            buf = io.StringIO()
+            writer = csv.DictWriter(buf, fieldnames=columns)
+            writer.writeheader()
+            writer.writerows(r for r in rows if int(r["episode"]) <= self.episode)
+            atomic_write_text(path, buf.getvalue())
 
     def _checkpoint(self) -> None:
         state = {
@@ -317,8 +326,12 @@ class Trainer:
         for key in METRIC_COLUMNS[3:]:
             if not math.isnan(row[key]):
                 writer.add_scalar(f"eval/{key}", row[key], self.episode)
-        for key, value in self.algo.diagnostics().items():
+        diagnostics = self.algo.diagnostics()
+        for key, value in diagnostics.items():
             writer.add_scalar(f"train/{key}", value, self.episode)
+        with (self.out / DIAGNOSTICS_FILE).open("a", newline="") as fh:
+            row_out = {"episode": self.episode, **{k: _fmt(v) for k, v in diagnostics.items()}}
+            csv.DictWriter(fh, fieldnames=self._diagnostic_columns()).writerow(row_out)
         return row
 
     def final_test(self, episodes: int | None = None, seed: int | None = None, write: bool = True) -> dict:

@@ -8,3 +8,21 @@ episodes: 25000
 set: {agent.preliminary.samples: 5000}
 grid: {agent.preliminary.flat: [false, true]}
 conclusion: "the suggested back and forth technique contributes to the performance ... eventually this gap is closed and both ways converge to similar success rates (§5.2.3)"
+claims:
+  - says: round (back and forth) acquisition contributes to performance early
+    metric: eval_success
+    until: 5000
+    a: preliminary.flat=False
+    b: preliminary.flat=True
+    expect: greater
+  - says: round acquisition gives the low level a higher success from the start
+    metric: eval_low_success
+    until: 5000
+    a: preliminary.flat=False
+    b: preliminary.flat=True
+    expect: greater
+  - says: eventually both converge to similar success
+    metric: test_success
+    a: preliminary.flat=False
+    b: preliminary.flat=True
+    expect: equal

@@ -13,3 +13,19 @@ grid:
   - {agent.preliminary.low_learning: false, agent.low_learning: true}
   - {agent.preliminary.low_learning: true, agent.low_learning: true}
 conclusion: "the learning of the low level should be integrated during preliminary acquisition, if done, and always during the concurrent learning with the high level (§5.2.2)"
+claims:
+  - says: learning the low level during acquisition too contributes a bit
+    metric: eval_success
+    a: preliminary.low_learning=True-low_learning=True
+    b: preliminary.low_learning=False-low_learning=True
+    expect: greater
+  - says: skipping concurrent learning is the worst
+    metric: eval_success
+    a: preliminary.low_learning=True-low_learning=False
+    b: preliminary.low_learning=False-low_learning=True
+    expect: less
+  - says: skipping concurrent learning proposes more subgoals
+    metric: eval_subgoals
+    a: preliminary.low_learning=True-low_learning=False
+    b: preliminary.low_learning=True-low_learning=True
+    expect: greater

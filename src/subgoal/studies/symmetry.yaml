@@ -7,3 +7,14 @@ preset: thesis
 episodes: 25000
 grid: {agent.symmetric: [false, true]}
 conclusion: "the symmetrical collection does not contribute to the algorithm performance ... the default for this property is chosen to be unidirectional collection only (§5.2.1)"
+claims:
+  - says: symmetric collection does not raise success during learning (it lowers it)
+    metric: eval_success
+    a: symmetric=True
+    b: symmetric=False
+    expect: less
+  - says: symmetric collection proposes more subgoals
+    metric: eval_subgoals
+    a: symmetric=True
+    b: symmetric=False
+    expect: greater
