@@ -192,6 +192,15 @@ def test_study_command_writes_the_report(tmp_path, capsys):
     assert "P(row > column)" in report and (out / "figures" / "learning-curves.png").is_file()
     assert main(["report", str(out), "--out", str(tmp_path / "results.md")]) == 0
     assert (tmp_path / "results.md").read_text() == study_report(out)
+    # the report's wording may change under a finished study; its trials may not
+    spec = yaml.safe_load(path.read_text())
+    reworded = write_study(tmp_path, {**spec, "conclusion": "worded anew", "claims": []}, "reworded.yaml")
+    capsys.readouterr()
+    assert main(["study", str(reworded), "--out", str(out)]) == 0
+    assert capsys.readouterr().out.count("skipped") == 4 and "worded anew" in (out / "report.md").read_text()
+    regridded = write_study(tmp_path, {**spec, "seeds": 3}, "regridded.yaml")
+    assert main(["study", str(regridded), "--out", str(out)]) == 2
+    assert "holds another study" in capsys.readouterr().err
 
 
 def test_interval_estimates_on_fixed_data():

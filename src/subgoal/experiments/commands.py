@@ -169,7 +169,7 @@ def _selected(study, only: list[str] | None) -> list:
 
 def _run_study(study, out: Path, args) -> int:
     from subgoal.experiments.executors import run_trials
-    from subgoal.experiments.study import save_spec
+    from subgoal.experiments.study import same_trials, save_spec
     from subgoal.experiments.study_report import study_report
 
     trials = _selected(study, args.only)
@@ -185,7 +185,7 @@ def _run_study(study, out: Path, args) -> int:
     if previous.is_file():
         from subgoal.experiments.config import load_yaml
 
-        if load_yaml(previous) != study.spec:
+        if not same_trials(load_yaml(previous), study.spec):
             print(f"subgoal study: error: {out} holds another study; choose another --out", file=sys.stderr)
             return 2
     save_spec(study, out)

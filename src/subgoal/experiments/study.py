@@ -225,6 +225,17 @@ def bundled_studies() -> list[str]:
     return sorted(p.stem for p in folder.glob("*.yaml"))
 
 
+# Keys that only word the report: a study directory may be resumed under a file that words them anew.
+REPORT_KEYS = {"description", "thesis", "conclusion", "claims"}
+
+
+def same_trials(spec: dict, other: dict) -> bool:
+    """Whether two study files define the same trials (they may differ in how the report words them)."""
+    return {k: v for k, v in spec.items() if k not in REPORT_KEYS} == {
+        k: v for k, v in other.items() if k not in REPORT_KEYS
+    }
+
+
 def save_spec(study: Study, out: Path) -> None:
     from subgoal.experiments.files import atomic_write_text
 
