@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Copies finished run directories from runs/ (untracked, lost with the work tree) into results/runs/
-# (tracked): their config, metrics and tests, never checkpoints. A run already archived is left as
+# (tracked): their config, metrics, diagnostics and tests, never checkpoints. A run already archived is left as
 # it is (archived files are never rewritten); unfinished runs are listed and left alone: a later
 # session resumes them from their own checkpoints (`subgoal train --resume`, `subgoal study`).
 set -euo pipefail
@@ -18,7 +18,9 @@ for run in runs/*/*/ runs/studies/*/trials/*/; do
   fi
   mkdir -p "$dest"
   cp "$run"/config.yaml "$run"/metrics.csv "$run"/test*.json "$dest"/
-  if [ -f "$run/adopted.json" ]; then cp "$run/adopted.json" "$dest"/; fi
+  for extra in adopted.json diagnostics.csv; do
+    if [ -f "$run/$extra" ]; then cp "$run/$extra" "$dest"/; fi
+  done
   echo "archived: $dest"
 done
 for study in runs/studies/*/; do
