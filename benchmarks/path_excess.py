@@ -8,7 +8,9 @@ path from start to goal), the plan (the shortest path through the same waypoints
 end of every low run, Σ d(w_i, w_i+1)) and the steps taken. steps / optimal = (plan / optimal) ×
 (steps / plan): the first factor is the high level's choice of waypoints, the second the low
 level's detours between them. Prints the means of the three ratios (the first is the test's
-steps / optimal), the share of episodes each factor makes longer, and the steps they add.
+steps / optimal), the share of episodes each factor makes longer, the steps they add, and the low
+runs taken against the fewest that could cover the optimum (ceil(optimal / H_l)): a high level that
+counts its cost in runs (``agent.high_reward: runs``) is indifferent to the steps within those.
 The shortest paths are the oracle's BFS, which no decision uses. Nothing on disk changes.
 """
 
@@ -30,7 +32,8 @@ def excess(run: Path, episodes: int, draws_offset: int) -> dict[str, float]:
     rng = np.random.default_rng([trainer.cfg.seed + draws_offset, TEST_STREAM])
     starts, goals = world.sample_start_goal(rng, episodes)
     optimal = oracle.steps(starts, goals)
-    taken, planned, best, wins = [], [], [], 0
+    horizon = trainer.cfg.agent.low_horizon
+    taken, planned, best, runs, wins = [], [], [], [], 0
     for s, g, opt in zip(starts.tolist(), goals.tolist(), optimal.tolist()):
         record = algo.runner.run(s, g, 0.0, train=False, test_rng=rng)  # as Algorithm.test, draw for draw
         if not record.success:
@@ -41,7 +44,8 @@ def excess(run: Path, episodes: int, draws_offset: int) -> dict[str, float]:
         taken.append(record.steps)
         planned.append(int(legs.sum()))
         best.append(opt)
-    taken, planned, best = (np.asarray(x, float) for x in (taken, planned, best))
+        runs.append(len(waypoints) - 1)
+    taken, planned, best, runs = (np.asarray(x, float) for x in (taken, planned, best, runs))
     return {
         "success": wins / episodes,
         "steps/optimal": float(np.mean(taken / best)),
@@ -51,6 +55,8 @@ def excess(run: Path, episodes: int, draws_offset: int) -> dict[str, float]:
         "low detour": float(np.mean(taken > planned)),
         "plan adds": float(np.mean(planned - best)),
         "low adds": float(np.mean(taken - planned)),
+        "low runs": float(np.mean(runs)),
+        "fewest runs": float(np.mean(np.ceil(best / horizon))),
     }
 
 

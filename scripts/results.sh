@@ -18,6 +18,21 @@ OUT=docs/results.md
   echo "24 GiB, same Python and torch);"
   echo "a test.json written since then names its machine. This machine: $($S report --machine)."
   echo
+  echo "## The thesis's chapter-5 conclusions, judged"
+  echo
+  echo "Each development study and hyper-parameter search of thesis §5.2-5.3 (\`--preset thesis\`, FourRooms-15x15,"
+  echo "25k episodes, 3 seeds a condition), its conclusion as claims (the study files' \`claims\`): the difference"
+  echo "of the means over seeds, a − b, with a 95% bootstrap interval, and a verdict: holds / does not hold / within"
+  echo "noise (src/subgoal/experiments/claims.py). A claim waits until two trials of each of its conditions have"
+  echo "finished. The studies' sections below have the tables, the thesis's figures and the curves."
+  echo
+  started=(); waiting=()
+  for name in symmetry low-learning-phase flat-vs-round radius preliminary-samples repetitions low-horizon high-horizon; do
+    if [ -f results/runs/studies/$name/study.yaml ]; then started+=(results/runs/studies/$name); else waiting+=("\`$name\`"); fi
+  done
+  [ ${#started[@]} -gt 0 ] && $S report --claims "${started[@]}"
+  if [ ${#waiting[@]} -gt 0 ]; then echo; echo "Not started: ${waiting[*]}."; fi
+  echo
   for group in acceptance dev long-horizons; do
     RUNS=results/runs/$group
     [ -d "$RUNS" ] || continue
@@ -97,6 +112,18 @@ OUT=docs/results.md
       fi
       echo
     done
+  done
+  echo "## Preliminary acquisition's run-time (thesis §5.3.2.1)"
+  echo
+  echo "The thesis: 20,000 samples add 4-7% to the concurrent learning's time. Ours, RCVL as the thesis with"
+  echo "\`agent.preliminary.samples\` set, the acquisition alone, against the training wall-clock of a 25k-episode"
+  echo "thesis-preset run without it (\`results/runs/acquisition/\`, the benchmark's output as it printed it):"
+  echo
+  for f in results/runs/acquisition/*.txt; do
+    sed -n 1p "$f" | sed 's/^\$ /Command: `/; s/  # /` (/; s/$/)./'
+    echo
+    sed -n '2,$p' "$f"
+    echo
   done
   echo "## Studies"
   echo
