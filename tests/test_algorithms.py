@@ -8,6 +8,7 @@ import pytest
 from helpers import metrics_without_wall, outcome, stop_at, train
 
 from subgoal.cli import main
+from subgoal.experiments.plots import read_metrics
 from subgoal.experiments.setup import resolve_config
 from subgoal.experiments.trainer import Trainer
 
@@ -37,6 +38,8 @@ def test_rcvl_learns_four_rooms_9x9(tmp_path):
     result = json.loads((run / "test.json").read_text())
     assert result["success_rate"] >= 0.85
     assert result["steps_over_optimal"] <= 1.35
+    vicinity = read_metrics(run)["vicinity_mean_size"]  # diagnostics.csv, one row an evaluation
+    assert len(vicinity) == 700 // 25 and vicinity[-1] > vicinity[0] > 0  # the memory fills as it trains
 
 
 @pytest.mark.parametrize("algo", ["rcvl", "lrgp"])

@@ -1,5 +1,6 @@
-"""Learning curves: success against episodes, environment steps and wall-clock,
-runs of one algorithm and world pooled as a mean with a 95% bootstrap band."""
+"""Learning curves: success (and the other evaluation curves) against episodes, environment steps
+and wall-clock, runs of one algorithm and world, or of one study condition, pooled as a mean with a
+95% bootstrap band."""
 
 from __future__ import annotations
 
@@ -89,3 +90,49 @@ def plot_runs(runs: list[Path], out: Path, labels: list[str] | None = None, metr
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120)
     plt.close(fig)
+
+
+# The curves a study figure shows where its runs record them (flat learners have no low level;
+# only RCVL has a vicinity; runs from before diagnostics.csv have no vicinity curve).
+PANEL_CURVES = (
+    ("success_rate", "evaluation success (50 episodes)"),
+    ("low_success", "low-level success"),
+    ("subgoals_per_episode", "subgoals per episode"),
+    ("vicinity_mean_size", "mean vicinity size (poses)"),
+)
+
+
+def panel_figure(groups: dict[str, dict[str, list[dict]]], out: Path) -> Path:
+    """``groups[world][condition]`` = the runs' metrics: one row of panels per world and x axis
+    (training episodes, environment steps), one panel per curve any run records."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = [m for by_condition in groups.values() for members in by_condition.values() for m in members]
+    shown = [(k, label) for k, label in PANEL_CURVES if any(np.isfinite(m.get(k, [np.nan])).any() for m in runs)]
+    rng = np.random.default_rng(0)
+    rows = [(env, x) for env in sorted(groups) for x in X_AXES[:2]]
+    fig, axes = plt.subplots(len(rows), len(shown), figsize=(4.6 * len(shown), 3.4 * len(rows)), squeeze=False)
+    for axes_row, (env, (x_key, x_label)) in zip(axes, rows):
+        for ax, (y_key, y_label) in zip(axes_row, shown):
+            for condition, members in sorted(groups[env].items()):
+                curves = [m for m in members if np.isfinite(m.get(y_key, [np.nan])).any()]
+                if not curves:
+                    continue
+                grid = np.linspace(max(c[x_key][0] for c in curves), min(c[x_key][-1] for c in curves), 200)
+                mean, lo, hi = bootstrap_band(np.stack([np.interp(grid, c[x_key], c[y_key]) for c in curves]), rng)
+                (line,) = ax.plot(grid, mean, label=f"{condition} (n={len(curves)})")
+                ax.fill_between(grid, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
+            ax.set_title(Path(env).stem, fontsize=9)
+            ax.set_xlabel(x_label)
+            ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
+            ax.set_ylabel(y_label)
+            ax.grid(alpha=0.3)
+        axes_row[0].legend(fontsize=6, loc="lower right")
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+    return out

@@ -21,7 +21,7 @@ from subgoal.experiments.claims import METRICS
 from subgoal.experiments.config import load_yaml
 from subgoal.experiments.executors import trial_dir
 from subgoal.experiments.files import read_json
-from subgoal.experiments.plots import bootstrap_band, read_metrics
+from subgoal.experiments.plots import panel_figure, read_metrics
 from subgoal.experiments.report import sample_efficiency
 from subgoal.experiments.study import Study, parse_study
 
@@ -217,7 +217,13 @@ def study_report(study_dir: Path) -> str:
             cells = ["–" if x == y else "{:.2f} [{:.2f}, {:.2f}]".format(*probs[(x, y)]) for y in names]
             lines.append(f"| {x} | " + " | ".join(cells) + " |")
     lines += _claims_section(study_dir, study, by_condition)
-    figure = _curves(study_dir, study, by_condition)
+    figure = None
+    if results:
+        groups: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
+        for condition, rows in sorted(by_condition.items()):
+            for t, _ in rows:
+                groups[t.env][condition].append(read_metrics(trial_dir(study_dir, t)))
+        figure = panel_figure(groups, study_dir / "figures" / "learning-curves.png")
     if figure:
         lines += ["", f"![learning curves]({figure.relative_to(study_dir)})"]
     adopted = [
@@ -227,7 +233,11 @@ def study_report(study_dir: Path) -> str:
         if (trial_dir(study_dir, t) / "adopted.json").is_file()
     ]
     if adopted:
-        lines += ["", "Adopted trials (`subgoal study --adopt`: a longer run's first episodes and its test there):"]
+        lines += [
+            "",
+            "Adopted trials (`subgoal study --adopt`: a finished run of the trial's configuration and seed, as long "
+            "or longer: its first episodes and its test there):",
+        ]
         lines += [f"- {name}: {a['source']} ({a['source_test']})" for name, a in sorted(adopted)]
     if failed:
         lines += ["", "Failed trials:"] + [f"- {t.name}: {err}" for t, err in failed]
@@ -354,56 +364,3 @@ def _median_episode(episodes: np.ndarray) -> str:
         return f"– ({len(reached)} of {len(episodes)})"
     median = np.sort(np.where(np.isnan(episodes), np.inf, episodes))[(len(episodes) - 1) // 2]  # lower median
     return f"{median:,.0f}" + ("" if len(reached) == len(episodes) else f" ({len(reached)} of {len(episodes)})")
-
-
-# The curves a study figure shows where its trials record them (flat learners have no low level;
-# only RCVL has a vicinity; runs from before diagnostics.csv have no vicinity curve).
-CURVES = (
-    ("success_rate", "evaluation success (50 episodes)"),
-    ("low_success", "low-level success"),
-    ("subgoals_per_episode", "subgoals per episode"),
-    ("vicinity_mean_size", "mean vicinity size (poses)"),
-)
-
-
-def _curves(study_dir: Path, study: Study, by_condition) -> Path | None:
-    """One row of panels per world and x axis (training episodes, environment steps), one panel per curve."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    envs = sorted({t.env for rows in by_condition.values() for t, _ in rows})
-    if not envs:
-        return None
-    runs = {t.name: read_metrics(trial_dir(study_dir, t)) for rows in by_condition.values() for t, _ in rows}
-    shown = [
-        (key, label) for key, label in CURVES if any(np.isfinite(r.get(key, [np.nan])).any() for r in runs.values())
-    ]
-    rng = np.random.default_rng(0)
-    fig, axes = plt.subplots(2 * len(envs), len(shown), figsize=(4.6 * len(shown), 3.4 * 2 * len(envs)), squeeze=False)
-    for e, env in enumerate(envs):
-        for r, (x_key, x_label) in enumerate((("episode", "training episodes"), ("env_steps", "environment steps"))):
-            for ax, (y_key, y_label) in zip(axes[2 * e + r], shown):
-                for condition in sorted(by_condition):
-                    curves = [runs[t.name] for t, _ in by_condition[condition] if t.env == env]
-                    curves = [c for c in curves if np.isfinite(c.get(y_key, [np.nan])).any()]
-                    if not curves:
-                        continue
-                    grid = np.linspace(max(c[x_key][0] for c in curves), min(c[x_key][-1] for c in curves), 200)
-                    stacked = np.stack([np.interp(grid, c[x_key], c[y_key]) for c in curves])
-                    mean, lo, hi = bootstrap_band(stacked, rng)
-                    (line,) = ax.plot(grid, mean, label=f"{condition} (n={len(curves)})")
-                    ax.fill_between(grid, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
-                ax.set_title(Path(env).stem, fontsize=9)
-                ax.set_xlabel(x_label)
-                ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
-                ax.set_ylabel(y_label)
-                ax.grid(alpha=0.3)
-            axes[2 * e + r, 0].legend(fontsize=6, loc="lower right")
-    fig.tight_layout()
-    out = Path(study_dir) / "figures" / "learning-curves.png"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
-    return out
