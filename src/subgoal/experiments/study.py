@@ -94,10 +94,6 @@ class Study:
     spec: dict
     claims: list = field(default_factory=list)  # claims.Claim
 
-    @property
-    def conditions(self) -> list[str]:
-        return conditions_of(self.trials)
-
 
 def conditions_of(trials: list[Trial]) -> list[str]:
     """The trials' conditions in the order of the study file."""
