@@ -22,7 +22,6 @@ interval is about the range the seeds span, and the report says so.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -34,14 +33,11 @@ REPS = 2000
 
 
 def _test(key: str):
-    return lambda trial_dir, test, until: float(test.get(key, np.nan))
+    return lambda run, test, until: float(test.get(key, np.nan))
 
 
 def _curve(column: str):
-    def value(trial_dir: Path, test: dict, until: int | None) -> float:
-        from subgoal.experiments.plots import read_metrics
-
-        run = read_metrics(trial_dir)
+    def value(run: dict[str, np.ndarray], test: dict, until: int | None) -> float:
         within = run["episode"] <= (until if until is not None else np.inf)
         return float(np.nanmean(run[column][within])) if column in run and within.any() else np.nan
 
@@ -49,10 +45,7 @@ def _curve(column: str):
 
 
 def _final(column: str):
-    def value(trial_dir: Path, test: dict, until: int | None) -> float:
-        from subgoal.experiments.plots import read_metrics
-
-        run = read_metrics(trial_dir)
+    def value(run: dict[str, np.ndarray], test: dict, until: int | None) -> float:
         if column not in run:
             return np.nan
         within = np.isfinite(run[column]) & (run["episode"] <= (until if until is not None else np.inf))
@@ -61,7 +54,7 @@ def _final(column: str):
     return value
 
 
-# name: (what it is, for the report; how a trial's value is read from its files)
+# name: (what it is, for the report; a trial's value from its metrics (plots.read_metrics) and test.json)
 METRICS = {
     "test_success": ("final test success", _test("success_rate")),
     "test_mean_steps": ("final test steps per success", _test("mean_steps_success")),

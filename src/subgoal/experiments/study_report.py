@@ -156,10 +156,9 @@ def study_report(study_dir: Path) -> str:
         for name, f in metrics_of.items()
     }
     thesis = study.thesis or {}
+    runs = {t.name: read_metrics(trial_dir(study_dir, t)) for rows in by_condition.values() for t, _ in rows}
     final_vicinity = {
-        t.name: METRICS["vicinity_size"][1](trial_dir(study_dir, t), r, None)
-        for rows in by_condition.values()
-        for t, r in rows
+        t.name: METRICS["vicinity_size"][1](runs[t.name], r, None) for rows in by_condition.values() for t, r in rows
     }
     vicinity = any(np.isfinite(v) for v in final_vicinity.values())
     lines += [
@@ -199,7 +198,7 @@ def study_report(study_dir: Path) -> str:
         if len(names) < 2:
             continue
         names = sorted(names)
-        lines += _equal_interaction(study_dir, by_condition, world, names)
+        lines += _equal_interaction(runs, by_condition, world, names)
         probs = improvement_probabilities({c: [r["success_rate"] for _, r in by_condition[c]] for c in names})
         seeds = min(len(by_condition[c]) for c in names)
         caveat = (
@@ -216,13 +215,13 @@ def study_report(study_dir: Path) -> str:
         for x in names:
             cells = ["–" if x == y else "{:.2f} [{:.2f}, {:.2f}]".format(*probs[(x, y)]) for y in names]
             lines.append(f"| {x} | " + " | ".join(cells) + " |")
-    lines += _claims_section(study_dir, study, by_condition)
+    lines += _claims_section(study_dir, study, by_condition, runs)
     figure = None
     if results:
         groups: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
         for condition, rows in sorted(by_condition.items()):
             for t, _ in rows:
-                groups[t.env][condition].append(read_metrics(trial_dir(study_dir, t)))
+                groups[t.env][condition].append(runs[t.name])
         figure = panel_figure(groups, study_dir / "figures" / "learning-curves.png")
     if figure:
         lines += ["", f"![learning curves]({figure.relative_to(study_dir)})"]
@@ -246,8 +245,9 @@ def study_report(study_dir: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
-def study_verdicts(study_dir: Path, study: Study | None = None, by_condition=None) -> list:
-    """Each claim of the study judged on its finished trials (None where too few have finished)."""
+def study_verdicts(study_dir: Path, study: Study | None = None, by_condition=None, runs=None) -> list:
+    """Each claim of the study judged on its finished trials (None where too few have finished);
+    ``runs`` the trials' metrics by name where the caller has read them already."""
     from subgoal.experiments.claims import verdict
 
     study_dir = Path(study_dir)
@@ -257,11 +257,13 @@ def study_verdicts(study_dir: Path, study: Study | None = None, by_condition=Non
         for trial in study.trials:
             if (trial_dir(study_dir, trial) / "test.json").is_file():
                 by_condition[trial.condition].append((trial, read_json(trial_dir(study_dir, trial) / "test.json")))
+    if runs is None:
+        runs = {t.name: read_metrics(trial_dir(study_dir, t)) for rows in by_condition.values() for t, _ in rows}
     out = []
     for claim in study.claims:
         read = METRICS[claim.metric][1]
         values = {
-            c: [read(trial_dir(study_dir, t), test, claim.until) for t, test in by_condition.get(c, [])]
+            c: [read(runs[t.name], test, claim.until) for t, test in by_condition.get(c, [])]
             for c in (claim.a, claim.b)
         }
         out.append((claim, verdict(claim, values)))
@@ -281,7 +283,7 @@ def verdict_cells(claim, result) -> list[str]:
     ]
 
 
-def _claims_section(study_dir: Path, study: Study, by_condition) -> list[str]:
+def _claims_section(study_dir: Path, study: Study, by_condition, runs) -> list[str]:
     if not study.claims:
         return []
     lines = [
@@ -292,7 +294,7 @@ def _claims_section(study_dir: Path, study: Study, by_condition) -> list[str]:
         "| the thesis says | a | b | ours | verdict |",
         "|---|---|---|---|---|",
     ]
-    for claim, result in study_verdicts(study_dir, study, by_condition):
+    for claim, result in study_verdicts(study_dir, study, by_condition, runs):
         short = [_grid_point(study, c) for c in (claim.a, claim.b)]
         lines.append(f"| {claim.says} | {short[0]} | {short[1]} | " + " | ".join(verdict_cells(claim, result)) + " |")
     return lines
@@ -334,10 +336,10 @@ def _machines(results: list[dict]) -> str:
     return "trials tested " + "; ".join(parts) if parts else "no trial finished"
 
 
-def _equal_interaction(study_dir: Path, by_condition, world: str, names: list[str]) -> list[str]:
+def _equal_interaction(runs: dict, by_condition, world: str, names: list[str]) -> list[str]:
     """Conditions that spend different interaction per episode (preliminary acquisition, say)
     compared at the same environment steps: where the leanest trial of the world ends."""
-    curves = {c: [read_metrics(trial_dir(study_dir, t)) for t, _ in by_condition[c]] for c in names}
+    curves = {c: [runs[t.name] for t, _ in by_condition[c]] for c in names}
     budget = min(c["env_steps"][-1] for runs in curves.values() for c in runs)
     lines = [
         "",

@@ -331,7 +331,7 @@ class Trainer:
             writer.add_scalar(f"train/{key}", value, self.episode)
         with (self.out / DIAGNOSTICS_FILE).open("a", newline="") as fh:
             row_out = {"episode": self.episode, **{k: _fmt(v) for k, v in diagnostics.items()}}
-            csv.DictWriter(fh, fieldnames=self._diagnostic_columns()).writerow(row_out)
+            csv.DictWriter(fh, fieldnames=["episode", *sorted(diagnostics)]).writerow(row_out)
         return row
 
     def final_test(self, episodes: int | None = None, seed: int | None = None, write: bool = True) -> dict:
