@@ -16,6 +16,7 @@ from subgoal.experiments.claims import Claim, difference_interval, judge
 from subgoal.experiments.executors import run_trials, trial_dir
 from subgoal.experiments.files import read_json
 from subgoal.experiments.report import machine
+from subgoal.experiments.rundir import RunLock
 from subgoal.experiments.study import load_study, parse_study
 from subgoal.experiments.study_report import improvement_probabilities, interval_estimates, study_report
 
@@ -261,6 +262,38 @@ def test_only_runs_the_matching_trials_and_refuses_a_pattern_matching_none(tmp_p
     assert main(["study", str(path), "--out", str(tmp_path / "none"), "--only", "rcvl-*"]) == 2
     assert "no trial of tiny matches rcvl-*" in capsys.readouterr().err
     assert not (tmp_path / "none").exists()
+
+
+def test_status_names_each_trials_state_and_the_episodes_left_without_running_anything(tmp_path, capsys):
+    path = write_study(tmp_path, {**TINY, "seeds": 1, "grid": {"agent.q.lr": [0.0003, 0.001, 0.003, 0.01]}})
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--only", "*lr=0.0003-*", "--only", "*lr=0.001-*"]) == 0
+    finished = read_json(out / "trials" / "ddqn-her-Empty-5x5-q.lr=0.0003-s0" / "test.json")["success_rate"]
+    interrupted = out / "trials" / "ddqn-her-Empty-5x5-q.lr=0.001-s0"
+    (interrupted / "test.json").unlink()  # what a run killed between its last evaluation and its test leaves
+    failed = out / "trials" / "ddqn-her-Empty-5x5-q.lr=0.003-s0"
+    failed.mkdir(parents=True)  # what run_trial leaves of a trial that failed before it began
+    (failed / "error.txt").write_text("Traceback (most recent call last):\nValueError: the world is gone\n")
+    listing = sorted(p.name for p in out.rglob("*"))
+
+    def status():
+        capsys.readouterr()
+        assert main(["study", str(path), "--out", str(out), "--status"]) == 0
+        return capsys.readouterr().out.splitlines()
+
+    lines = status()
+    assert lines[0] == f"study tiny: 4 of 4 trials in {out}"
+    assert lines[1].split() == ["finished", "ddqn-her-Empty-5x5-q.lr=0.0003-s0", "test", "success", f"{finished:.3f}"]
+    assert lines[2].split()[:2] == ["interrupted", interrupted.name] and "episode 50 of 50" in lines[2]
+    assert lines[3].split()[:2] == ["failed", failed.name] and lines[3].endswith("ValueError: the world is gone")
+    assert lines[4].split() == ["not", "started", "ddqn-her-Empty-5x5-q.lr=0.01-s0", "50", "episodes"]
+    assert lines[5] == "1 finished, 1 interrupted, 1 failed, 1 not started; 100 episodes left to train"
+    lock = RunLock(interrupted)  # a live process training it
+    assert status()[2].split()[:2] == ["running", interrupted.name]
+    lock.release()
+    assert status()[2].split()[0] == "interrupted"
+    assert sorted(p.name for p in out.rglob("*")) == listing  # nothing written, no lock left behind
+    assert main(["study", str(path), "--out", str(out), "--status", "--only", "rcvl-*"]) == 2
 
 
 def test_a_longer_run_tested_at_the_horizon_is_adopted_as_the_trial_it_contains(tmp_path, capsys):

@@ -6,6 +6,7 @@ import argparse
 import fnmatch
 import json
 import sys
+from collections import Counter
 from pathlib import Path
 
 
@@ -219,7 +220,46 @@ def _cmd_study(args: argparse.Namespace) -> int:
     from subgoal.experiments.study import load_study
 
     study = load_study(args.file)
-    return _run_study(study, args.out or Path("runs") / "studies" / study.name, args)
+    out = args.out or Path("runs") / "studies" / study.name
+    if args.status:
+        return _study_status(study, out, args.only)
+    return _run_study(study, out, args)
+
+
+def _study_status(study, out: Path, only: list[str] | None) -> int:
+    """Each selected trial's state, and what is left to train; runs nothing and writes nothing."""
+    from subgoal.experiments.config import load_yaml
+    from subgoal.experiments.executors import trial_state
+    from subgoal.experiments.study import same_trials
+
+    trials = _selected(study, only)
+    if not trials:
+        print(f"subgoal study: error: no trial of {study.name} matches {' '.join(only)}", file=sys.stderr)
+        return 2
+    if (out / "study.yaml").is_file() and not same_trials(load_yaml(out / "study.yaml"), study.spec):
+        print(f"subgoal study: error: {out} holds another study; choose another --out", file=sys.stderr)
+        return 2
+    states = [trial_state(out, t) for t in trials]
+    print(f"study {study.name}: {len(trials)} of {len(study.trials)} trials in {out}")
+    for s in states:
+        if s["state"] == "finished":
+            detail = f"test success {s['success']:.3f}" + (", adopted" if s["adopted"] else "")
+        elif s["state"] == "failed":
+            detail = s["error"]
+        elif s["state"] == "not started":
+            detail = f"{s['episodes']} episodes"
+        else:
+            detail = f"evaluated to episode {s['episode']} of {s['episodes']}"
+        print(f"  {s['state']:<12} {s['name']}  {detail}")
+    counts = Counter(s["state"] for s in states)
+    left = sum(s["episodes"] - s["episode"] for s in states if s["state"] != "finished")
+    summary = ", ".join(f"{counts[k]} {k}" for k in STATES if counts[k])
+    adopted = sum(1 for s in states if s.get("adopted"))
+    print(f"{summary}{f' ({adopted} adopted)' if adopted else ''}; {left:,} episodes left to train")
+    return 0
+
+
+STATES = ("finished", "running", "interrupted", "failed", "not started")
 
 
 # The thesis's main comparison; RCRL's successes use manual positioning, so it keeps a study and report of its own.
@@ -321,6 +361,9 @@ def add_experiment_commands(sub) -> None:
     p = sub.add_parser("study", help="run a study file: a grid of trials, multi-seed, resumable")
     p.add_argument("file", type=Path, help="study YAML file, or the name of a bundled study")
     _add_backend_options(p)
+    p.add_argument(
+        "--status", action="store_true", help="list each trial's state (finished, running, interrupted...); run nothing"
+    )
     p.set_defaults(func=_cmd_study)
 
     p = sub.add_parser(

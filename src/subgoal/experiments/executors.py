@@ -28,6 +28,38 @@ def trial_dir(study_dir: Path, trial: Trial) -> Path:
     return Path(study_dir) / "trials" / trial.name
 
 
+def trial_state(study_dir: Path, trial: Trial) -> dict:
+    """Where a trial stands, read from its directory without writing there: ``finished`` (its test),
+    ``running`` (a live process holds its lock), ``interrupted`` (a run without its test: the next
+    study run resumes it), ``failed`` (its error.txt) or ``not started``; ``episode`` is the last
+    evaluated episode, ``episodes`` the trial's length."""
+    from subgoal.experiments.files import read_json, read_metric_rows
+    from subgoal.experiments.rundir import is_held, is_run_dir
+
+    path = trial_dir(study_dir, trial)
+    episodes = trial.config().protocol.episodes
+    state = {"name": trial.name, "episodes": episodes, "episode": 0}
+    if (path / "test.json").is_file():
+        test = read_json(path / "test.json")
+        adopted = (path / "adopted.json").is_file()
+        return {
+            **state,
+            "state": "finished",
+            "episode": episodes,
+            "success": test.get("success_rate"),
+            "adopted": adopted,
+        }
+    if (path / "metrics.csv").is_file():
+        rows = read_metric_rows(path / "metrics.csv", numeric=("episode",))
+        state["episode"] = int(rows[-1]["episode"]) if rows else 0
+    if is_held(path):
+        return {**state, "state": "running"}
+    if (path / "error.txt").is_file():
+        lines = (path / "error.txt").read_text(errors="replace").strip().splitlines()
+        return {**state, "state": "failed", "error": lines[-1] if lines else ""}
+    return {**state, "state": "interrupted" if is_run_dir(path) else "not started"}
+
+
 def run_trial(spec: dict, out: str) -> dict:
     """Train one trial to completion (or resume it); never raises."""
     import torch

@@ -85,6 +85,21 @@ def write_marker(out: Path) -> None:
     atomic_write_json(out / MARKER, {"format": MARKER_FORMAT})
 
 
+def is_held(out: Path) -> bool:
+    """Whether a live process holds ``out``'s lock; a probe that never creates the lock or keeps it."""
+    try:
+        fd = os.open(Path(out) / LOCK, os.O_RDONLY)
+    except FileNotFoundError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)  # drops the probe's own shared hold at once
+    return False
+
+
 class RunLock:
     """An exclusive hold on a run directory for the life of this process (or until ``release``)."""
 
