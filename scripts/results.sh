@@ -33,6 +33,12 @@ OUT=docs/results.md
   [ ${#started[@]} -gt 0 ] && $S report --claims "${started[@]}"
   if [ ${#waiting[@]} -gt 0 ]; then echo; echo "Not started: ${waiting[*]}."; fi
   echo
+  echo "Their trials as archived (\`subgoal study NAME --status --out results/runs/studies/NAME\`):"
+  echo
+  for name in symmetry low-learning-phase flat-vs-round radius preliminary-samples repetitions low-horizon high-horizon; do
+    echo "- \`$name\`: $($S study $name --status --out results/runs/studies/$name | tail -1)"
+  done
+  echo
   for group in acceptance dev long-horizons; do
     RUNS=results/runs/$group
     [ -d "$RUNS" ] || continue
