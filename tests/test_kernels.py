@@ -97,6 +97,13 @@ def test_ddqn_step_equals_the_autograd_double_dqn_step():
         torch.testing.assert_close(p_t, p_t0 + agent.cfg.tau * (p.detach() - p_t0))
 
 
+def _expectile_loss(q: torch.Tensor, target: torch.Tensor, expectile: float) -> torch.Tensor:
+    """The critics' loss, written as in IQL: |expectile - 1(target < q)| (target - q)^2, doubled
+    so that 0.5 is the mean squared error, and twice that as the original sums two critics."""
+    u = target - q
+    return 2 * (2 * (expectile - (u < 0).float()).abs() * u.square()).mean()
+
+
 def _autograd_sac_step(sac: GoalSAC, batch, noise: torch.Tensor):
     """The SAC-v1 step of the original code through autograd, on a copy: twin critics on the
     Monte-Carlo return and their optimiser step; then V on min Q - alpha log pi and the actor on
@@ -108,7 +115,10 @@ def _autograd_sac_step(sac: GoalSAC, batch, noise: torch.Tensor):
     action = ref.action_table[torch.from_numpy(batch["action"].astype(np.int64))]
     q = critics(torch.cat([sg, action], 1)).squeeze(2)
     target = torch.from_numpy(batch["reward"])
-    (2 * nn.functional.mse_loss(q, target.expand_as(q))).backward()
+    if cfg.expectile == 0.5:
+        (2 * nn.functional.mse_loss(q, target.expand_as(q))).backward()
+    else:
+        _expectile_loss(q, target.expand_as(q), cfg.expectile).backward()
     ref.optimizers["critics"].step()
     critic_grads = grads(critics)
 
@@ -127,9 +137,10 @@ def _autograd_sac_step(sac: GoalSAC, batch, noise: torch.Tensor):
     return critic_grads, grads(actor), grads(v)
 
 
-def test_sac_step_equals_the_autograd_sac_step():
+@pytest.mark.parametrize("expectile", [0.5, 0.9])
+def test_sac_step_equals_the_autograd_sac_step(expectile):
     world = World(resolve_layout("FourRooms-10x10"), "position")
-    sac = GoalSAC(world, SACConfig(hidden=(32, 32, 32)), np.random.default_rng(0))
+    sac = GoalSAC(world, SACConfig(hidden=(32, 32, 32), expectile=expectile), np.random.default_rng(0))
     rng = np.random.default_rng(2)
     batch = _batch(rng, world)
     batch["action"] = sac.grid_ids(rng.integers(0, world.n_goals, 64)).astype(np.int32)

@@ -60,3 +60,24 @@ def test_numpy_critic_scores_equal_the_torch_critics_and_follow_updates():
         )
         np.testing.assert_allclose(sac.q_values(states, subgoals, goals, "mean"), (q1 + q2) / 2, rtol=1e-5, atol=1e-5)
         sac.update(3)
+
+
+def test_the_critics_expectile_leans_toward_the_better_returns_and_05_is_their_mean():
+    """One (state, subgoal, goal) seen with returns -1 (30%) and -3 (70%): the mean squared error
+    learns their mean, -2.4; the 0.9-expectile solves 0.9 * 0.3 (-1 - e) = 0.1 * 0.7 (e + 3), e = -24/17."""
+    from subgoal.learners.sac import GoalSAC, SACConfig
+
+    world = World(resolve_layout("FourRooms-10x10"), "pose")
+    learned = {}
+    for expectile in (0.5, 0.9):
+        rng = np.random.default_rng(0)
+        torch.manual_seed(0)
+        sac = GoalSAC(world, SACConfig(hidden=(32, 32), batch_size=100, lr=3e-3, expectile=expectile), rng)
+        n = 100
+        state, subgoal, goal = np.full(n, 5), np.full(n, 17), np.full(n, 30)
+        rewards = np.where(np.arange(n) < 30, -1.0, -3.0).astype(np.float32)
+        sac.store(state, sac.grid_ids(subgoal), rewards, state, goal, np.ones(n, dtype=bool))
+        sac.update(600)
+        learned[expectile] = sac.q_values(state[:1], subgoal[:1], goal[:1], "mean")[0]
+    assert abs(learned[0.5] - (-2.4)) < 0.1
+    assert abs(learned[0.9] - (-24 / 17)) < 0.1

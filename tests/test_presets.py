@@ -52,6 +52,7 @@ SAC_THESIS = {  # T Table A.4
     "batch_size": 256,  # T Table A.2
     "updates_per_episode": 5,  # T silent (Alg. 4 l. 38); OC high.update(n_updates = 5)
     "policy_every": 1,  # T silent; OC every SAC step updates critics, V and actor
+    "expectile": 0.5,  # T §2.6.3.1 the critics' mean squared error; OC mse_loss
     "device": "cpu",  # ours: where the maths runs, not what it is
 }
 

@@ -52,6 +52,11 @@ class SACConfig:
         policy_every: Actor and value gradient steps happen on every ``policy_every``-th critic
             step (1: every step, SAC as the thesis). RCVL uses the actor only when a vicinity is
             empty, so it may update it less often; see docs/fidelity.md.
+        expectile: The critics' regression: 0.5 is the mean squared error (the thesis); above
+            0.5 an error where Q lies below its target weighs ``expectile`` and one above it
+            ``1 - expectile`` (expectile regression, as IQL's value loss), so Q leans toward the
+            better of the returns it sees. Monte-Carlo returns are those the behaviour achieved,
+            exploration included; in a deterministic world the best of them is achievable.
     """
 
     hidden: tuple[int, ...] = (128, 128, 128, 128)
@@ -65,6 +70,7 @@ class SACConfig:
     batch_size: int = 256
     updates_per_episode: int = 5
     policy_every: int = 1
+    expectile: float = 0.5
     device: str = "cpu"
 
     def validate(self, prefix: str = "high.") -> None:
@@ -73,6 +79,8 @@ class SACConfig:
             raise ValueError(f"{prefix}alpha must be >= 0, got {self.alpha}")
         if self.policy_every <= 0:
             raise ValueError(f"{prefix}policy_every must be positive, got {self.policy_every}")
+        if not 0 < self.expectile < 1:
+            raise ValueError(f"{prefix}expectile must lie in (0, 1), got {self.expectile}")
 
 
 HIGH_FIELDS = {
@@ -284,8 +292,11 @@ class GoalSAC:
         sa = torch.cat([sg, action], 1)
         q = self._critics_kernel.forward(sa)  # (2, batch, 1): both critics regress the same target
         error = q - q_target.view(1, -1, 1)
-        q_loss = 2 * error.square().mean()
-        self._critics_kernel.backward(error * (4.0 / error.numel()))  # d q_loss / dq
+        weighted = error  # d/dq of the loss's per-sample term, halved: the error itself for the mse
+        if cfg.expectile != 0.5:  # twice the expectile weight, which is 1 on both sides at 0.5
+            weighted = error * torch.where(error < 0, 2 * cfg.expectile, 2 * (1 - cfg.expectile))
+        q_loss = 2 * (weighted * error).mean()
+        self._critics_kernel.backward(weighted * (4.0 / error.numel()))  # d q_loss / dq
         adamw_step(self.optimizers["critics"])
         if update_policy:
             self._policy_step(sg)
