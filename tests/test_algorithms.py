@@ -42,6 +42,26 @@ def test_rcvl_learns_four_rooms_9x9(tmp_path):
     assert len(vicinity) == 700 // 25 and vicinity[-1] > vicinity[0] > 0  # the memory fills as it trains
 
 
+def test_rcvl_learns_a_generated_braided_maze_11x11(tmp_path):
+    """A real learning run in a generated world: BraidMaze-11x11-s0 (74 cells, longest shortest
+    path 42, H_h 17 by the size rule), 1000 episodes, seed 0, a 200-episode test.
+
+    Measured with today's defaults (2026-12-17, session 12): success 0.88, steps / optimal 1.595
+    (a perfect maze, Maze-11x11-s0, reaches 0.57 in as many episodes). The bars leave the margin of
+    the 9x9 test: success >= 0.80, steps / optimal <= 1.70."""
+    run = train(
+        tmp_path,
+        "rcvl",
+        algo="rcvl",
+        env="BraidMaze-11x11-s0",
+        episodes=1000,
+        extra=["--set", "protocol.test_episodes=200"],
+    )
+    result = json.loads((run / "test.json").read_text())
+    assert result["success_rate"] >= 0.80
+    assert result["steps_over_optimal"] <= 1.70
+
+
 @pytest.mark.parametrize("algo", ["rcvl", "lrgp"])
 def test_hierarchy_resume_matches_an_uninterrupted_run(tmp_path, algo, monkeypatch):
     extra = ["--set", "agent.preliminary.samples=20"] if algo == "rcvl" else []
