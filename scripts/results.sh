@@ -57,6 +57,10 @@ OUT=docs/results.md
       echo "defaults before the rule), \`-sized-hl8\` adds \`--set agent.low_horizon=8\`, \`-hh66\` \`--set"
       echo "agent.high_horizon=66\`. \`rcvl-FourRooms-31x31-s0\` ran 25k episodes with \`--set protocol.test_at=[6000,10000]\`"
       echo "(its tests at 6k and 10k below), the others 6k. They ran two to three at a time on the two cores."
+      echo "Added on 2026-12-17 (AMD EPYC, three processes on the two cores): \`-expectile0.9\` is \`--episodes 10000"
+      echo "--set agent.high.expectile=0.9\` (compare the \`scale\` study's seed 0 tested at 10k: 0.993, steps / optimal"
+      echo "1.122); \`rcvl-BraidMaze-21x21-s0-s0-1500ep\` is the first look at a generated maze, \`--episodes 1500 --set"
+      echo "protocol.test_episodes=200\` (BraidMaze-21x21-s0: H_h 62, step limit 489)."
     fi
     if [ "$group" = acceptance ]; then
       echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"
