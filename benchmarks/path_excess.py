@@ -1,6 +1,6 @@
 """Where a trained hierarchy's extra steps come from: the high level's waypoints or the low level's runs.
 
-    python benchmarks/path_excess.py RUN_DIR [RUN_DIR ...] [--episodes 1000] [--draws-offset K]
+    python benchmarks/path_excess.py RUN_DIR [RUN_DIR ...] [--episodes 1000] [--draws-offset K] [--decisions]
 
 For each run's newest checkpoint, the greedy test on the run's own test draws (or those of test
 seed ``seed + K``), episode by episode. For every successful episode: the optimum (the shortest
@@ -12,6 +12,16 @@ steps / optimal), the share of episodes each factor makes longer, the steps they
 runs taken against the fewest that could cover the optimum (ceil(optimal / H_l)): a high level that
 counts its cost in runs (``agent.high_reward: runs``) is indifferent to the steps within those.
 The shortest paths are the oracle's BFS, which no decision uses. Nothing on disk changes.
+
+With ``--decisions`` (RCVL), every vicinity decision of the same episodes is split too. From state
+s towards target t the proposer scores the candidates C (the target's vicinity, less the excluded
+cells) and picks c*. Through a candidate c the way is d(s, c) + d(c, t) steps. Coverage is
+min_C d(s, c) + d(c, t) - d(s, t), what the best candidate on offer adds: the vicinity's fault.
+Ranking is d(s, c*) + d(c*, t) - min_C (...), what the pick adds beyond that best: the values'
+fault. Prints both means (steps per decision), how often each is positive, the candidates per
+decision, how often the pick is the best on offer, and, where it is not, how often a best one lay
+within the step tiebreak's margin of the highest Q (the low level's step estimates chose against
+it) rather than outside (the high level's values rated it a run worse).
 """
 
 from __future__ import annotations
@@ -60,16 +70,67 @@ def excess(run: Path, episodes: int, draws_offset: int) -> dict[str, float]:
     }
 
 
+def decisions(run: Path, episodes: int, draws_offset: int) -> dict[str, float]:
+    trainer = Trainer.load(run, quiet=True)
+    world, oracle, algo = trainer.world, trainer.oracle, trainer.algo
+    proposer = algo.proposer
+    seen: list[tuple[int, int, np.ndarray, int, np.ndarray]] = []
+    scored: list[tuple[np.ndarray, np.ndarray]] = []
+    score, propose = proposer.high.q_values, proposer.propose
+
+    def recording_score(states, subgoals, goals, which="min"):
+        q = score(states, subgoals, goals, which)
+        scored.append((np.asarray(subgoals), q))
+        return q
+
+    def recording_propose(state, target, ctx):
+        scored.clear()
+        choice = propose(state, target, ctx)
+        if scored:  # the vicinity answered (the actor answers an empty one)
+            seen.append((state, target, *scored[0][:1], choice[0], scored[0][1]))
+        return choice
+
+    proposer.high.q_values, proposer.propose = recording_score, recording_propose
+    rng = np.random.default_rng([trainer.cfg.seed + draws_offset, TEST_STREAM])
+    starts, goals = world.sample_start_goal(rng, episodes)
+    for s, g in zip(starts.tolist(), goals.tolist()):
+        algo.runner.run(s, g, 0.0, train=False, test_rng=rng)
+    margin = trainer.cfg.agent.step_tiebreak_margin
+    coverage, ranking, sizes, picked_best, best_in_margin = [], [], [], 0, []
+    for state, target, candidates, chosen, q in seen:
+        from_state = oracle.pose_distances([state])[0]
+        via = from_state[candidates] + oracle.pose_distances(candidates)[:, target]
+        best = int(via.min())
+        coverage.append(best - int(from_state[target]))
+        ranking.append(int(via[candidates == chosen][0]) - best)
+        sizes.append(len(candidates))
+        picked_best += int(via[candidates == chosen][0]) == best
+        if ranking[-1] > 0:  # was a best candidate among those the step tiebreak weighs (within the margin of max Q)?
+            best_in_margin.append(bool((q[via == best] >= q.max() - margin).any()))
+    coverage, ranking = np.asarray(coverage, float), np.asarray(ranking, float)
+    return {
+        "decisions": len(seen) / episodes,
+        "candidates": float(np.mean(sizes)),
+        "coverage adds": float(coverage.mean()),
+        "ranking adds": float(ranking.mean()),
+        "coverage > 0": float(np.mean(coverage > 0)),
+        "ranking > 0": float(np.mean(ranking > 0)),
+        "pick is best": picked_best / len(seen),
+        "missed best within Q margin": float(np.mean(best_in_margin)) if best_in_margin else float("nan"),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", type=Path, nargs="+")
     parser.add_argument("--episodes", type=int, default=1000)
     parser.add_argument("--draws-offset", type=int, default=0, help="test on the draws of test seed seed + K")
+    parser.add_argument("--decisions", action="store_true", help="split every vicinity decision instead (RCVL)")
     args = parser.parse_args()
     tic = time.perf_counter()
     rows = []
     for run in args.runs:
-        row = excess(run, args.episodes, args.draws_offset)
+        row = (decisions if args.decisions else excess)(run, args.episodes, args.draws_offset)
         rows.append(row)
         print(f"{run}: " + ", ".join(f"{k} {v:.3f}" for k, v in row.items()), flush=True)
     if len(rows) > 1:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from subgoal.algorithms.rcvl import RCVL, PreliminaryConfig, RCVLConfig, value_estimated_targets
-from subgoal.hierarchy.episode import EpisodeContext
+from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord, HighChain
 from subgoal.hierarchy.low_run import LowLevel
 from subgoal.hierarchy.reachability import ReachabilityIndex
 from subgoal.hierarchy.relabel import mc_tuples
@@ -293,6 +293,24 @@ def test_mc_step_costs_count_primitive_steps():
     t = mc_tuples([11, 22, 33], "thesis", costs=[0, 5, 12])
     got = sorted(zip(t["state"].tolist(), t["action"].tolist(), t["reward"].tolist(), t["goal"].tolist()))
     assert got == sorted([(11, 22, -5.0, 22), (11, 22, -12.0, 33), (22, 33, -7.0, 33)])
+
+
+def test_a_step_cost_adds_each_tuples_steps_to_its_runs_and_to_the_penalty():
+    algo, world = make_rcvl(high_step_cost=0.25)
+    stored = []
+    algo.learners.high.store = lambda s, a, r, n, g, d: stored.append((np.asarray(s), np.asarray(r)))
+    record = EpisodeRecord(
+        success=True, failure="", steps=12, proposals=3, low_runs=2, low_successes=2, solution=[11, 22, 33],
+        chains=[HighChain(states=[11, 22, 33], costs=[0, 5, 12])], low_states=[], low_actions=[], low_next=[],
+        low_goals=[], penalties=[(11, 40, 33)],
+    )  # fmt: skip
+    algo.learners.store(record)
+    (states, rewards), (_, penalty) = stored
+    # 11 -> 22: one run of 5 steps; 22 -> 33: one run of 7; 11 -> 33: two runs, 12 steps
+    assert sorted(zip(states.tolist(), rewards.tolist())) == [(11, -5.0), (11, -2.25), (22, -2.75)]
+    assert penalty.tolist() == [-(algo.cfg.high_horizon + 0.25 * world.max_steps)]
+    with pytest.raises(ValueError, match="high_step_cost"):
+        RCVLConfig(high_reward="steps", high_step_cost=0.25).validate()
 
 
 def test_value_estimation_targets_replace_returns_where_the_critic_rates_the_detour_higher():

@@ -89,6 +89,7 @@ HIERARCHY_THESIS = {
     "agent.test_budget_factor": 1,  # T Alg. 4 l. 12, Alg. 3 l. 9: H_h bounds every episode, tests too
     "agent.mc_variant": "thesis",  # T §4.3.3's worked example, one-run tuples included
     "agent.high_reward": "runs",  # T §4.3.3: minus the number of subgoals
+    "agent.high_step_cost": 0.0,  # T §4.3.3: the steps inside a run cost nothing
     "agent.subgoal_match": "pose",  # T Alg. 4 l. 22, Alg. 3 l. 20: achieved = (s' == g)
     "agent.low_learning": True,  # T §5.2.2: the low level learns throughout
     "agent.shortcut": "never",  # T Alg. 4 l. 9: the decision targets the stack's top

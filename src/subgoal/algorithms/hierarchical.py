@@ -60,6 +60,9 @@ class HierarchyConfig:
             between state and goal (thesis §4.3.3), or ``"steps"``, minus the primitive steps they
             took (ours: the high level then optimises path length directly). Penalties are -H_h
             runs or -max_steps steps.
+        high_step_cost: Ours, with ``high_reward: runs``: every primitive step a tuple's runs took
+            adds this many runs to its cost (and max_steps times it to the penalty), so that among
+            plans of as many runs the critics themselves prefer the shorter (0: the thesis).
         subgoal_match: When a subgoal counts as reached: ``"pose"``, the exact 3-D state (thesis,
             original), or ``"cell"``, any direction on its cell (ours: a waypoint's direction costs
             turns that the path does not need). The episode's goal always needs its exact pose.
@@ -84,6 +87,7 @@ class HierarchyConfig:
     test_budget_factor: int = option(1, test_time=True, legacy=1, paper=1)
     mc_variant: MCVariant = "thesis"
     high_reward: HighReward = "runs"
+    high_step_cost: float = 0.0
     subgoal_match: SubgoalMatch = option("pose", paper="pose")
     low_learning: bool = True
     goal_mode: GoalMode = "pose"
@@ -101,6 +105,10 @@ class HierarchyConfig:
             )
         if self.test_budget_factor < 1:
             raise ValueError(f"test_budget_factor must be at least 1, got {self.test_budget_factor}")
+        if self.high_step_cost < 0 or (self.high_step_cost and self.high_reward != "runs"):
+            raise ValueError(
+                f"high_step_cost must be >= 0, and 0 unless high_reward is runs; got {self.high_step_cost}"
+            )
         check_choices(self)
 
     def proposal_budget(self, train: bool) -> int:
@@ -197,6 +205,7 @@ class HierarchicalAgent(Algorithm):
             cfg.low_learning,
             self.rngs,
             high_targets,
+            cfg.high_step_cost,
         )
         self.low_level = LowLevel(world, self.learners.low, cfg.low_horizon, cfg.low_horizon_unit)
 

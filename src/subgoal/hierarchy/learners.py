@@ -35,6 +35,7 @@ class HierarchyLearners:
         rngs: The agent's named streams: ``"replay"`` (low batches), ``"high"`` (the SAC's draws),
             ``"explore"`` (hindsight goals).
         high_targets: Replaces the tuples' returns as the high level's targets (§4.5.4's value estimation).
+        high_step_cost: With ``high_reward`` runs, the runs a primitive step adds to a tuple's cost.
     """
 
     def __init__(
@@ -49,9 +50,11 @@ class HierarchyLearners:
         low_learning: bool,
         rngs: dict[str, np.random.Generator],
         high_targets: HighTargets | None = None,
+        high_step_cost: float = 0.0,
     ):
         self.world, self.her, self.mc_variant = world, her, mc_variant
         self.high_reward, self.high_horizon, self.low_learning = high_reward, high_horizon, low_learning
+        self.high_step_cost = high_step_cost
         self.high_targets = high_targets
         self._her_rng = rngs["explore"]
         self.low = GoalDDQN(world, low, rngs["replay"])
@@ -63,7 +66,7 @@ class HierarchyLearners:
         replay, every low transition and its hindsight copies into the low replay."""
         g_of = self.world.goal_of_pose
         for chain in record.chains:
-            costs = chain.costs if self.high_reward == "steps" else None
+            costs = self._cumulative_costs(chain)
             tuples = mc_tuples(chain.states, self.mc_variant, costs, chain.starts)
             if tuples is None:
                 continue
@@ -78,13 +81,24 @@ class HierarchyLearners:
             )
         if record.penalties:
             s, a, t = (np.array(x, dtype=np.int64) for x in zip(*record.penalties))
-            penalty = -float(self.world.max_steps if self.high_reward == "steps" else self.high_horizon)
+            if self.high_reward == "steps":
+                penalty = -float(self.world.max_steps)
+            else:
+                penalty = -(self.high_horizon + self.high_step_cost * self.world.max_steps)
             self.high.store(s, a, np.full(len(s), penalty, np.float32), s, t, np.ones(len(s), bool))
         pieces = record.low_pieces or [0]
         for lo, hi in zip(pieces, pieces[1:] + [len(record.low_states)]):
             self.store_low(
                 record.low_states[lo:hi], record.low_actions[lo:hi], record.low_next[lo:hi], record.low_goals[lo:hi]
             )
+
+    def _cumulative_costs(self, chain) -> np.ndarray | None:
+        """The cost up to each chain state, where a tuple's cost is not its count of runs."""
+        if self.high_reward == "steps":
+            return np.asarray(chain.costs)
+        if self.high_step_cost:
+            return np.arange(len(chain.costs)) + self.high_step_cost * np.asarray(chain.costs)
+        return None  # runs: mc_tuples counts them
 
     def store_low(self, states, actions, nexts, goals) -> None:
         """One continuous piece of low transitions and its hindsight copies."""
