@@ -91,6 +91,22 @@ OUT=docs/results.md
       fi
     done
   done
+  echo "## Probes of the FourRooms-31x31 checkpoints (#14)"
+  echo
+  echo "Benchmarks run on the \`scale\` study's three 25k RCVL checkpoints (and one at 11.4k), as they printed"
+  echo "them (\`results/runs/long-horizons/probes/\`; each file's first line is its command, commit and load):"
+  echo "where the steps beyond the optimum come from (\`path_excess.py\`, with \`--decisions\` each vicinity decision"
+  echo "split into what the candidates on offer allow and what the pick adds), the test-time proposal budget"
+  echo "(\`proposal_budget.py\`) and the step tiebreak's margin on held-out draws (\`test_time_options.py\`)."
+  for f in results/runs/long-horizons/probes/*.txt; do
+    echo
+    echo "\`$(basename "$f")\`:"
+    echo
+    echo '```'
+    cat "$f"
+    echo '```'
+  done
+  echo
   echo "## RCVL three ways: as the thesis, the thesis's decisions with our training, today's defaults"
   echo
   echo "The same protocol (25k episodes, 50 × 50 evaluations, a 1000-episode test); the rows differ only in"
