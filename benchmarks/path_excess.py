@@ -1,6 +1,7 @@
 """Where a trained hierarchy's extra steps come from: the high level's waypoints or the low level's runs.
 
     python benchmarks/path_excess.py RUN_DIR [RUN_DIR ...] [--episodes 1000] [--draws-offset K] [--decisions]
+        [--decide KEY=VALUE ...]
 
 For each run's newest checkpoint, the greedy test on the run's own test draws (or those of test
 seed ``seed + K``), episode by episode. For every successful episode: the optimum (the shortest
@@ -13,15 +14,19 @@ runs taken against the fewest that could cover the optimum (ceil(optimal / H_l))
 counts its cost in runs (``agent.high_reward: runs``) is indifferent to the steps within those.
 The shortest paths are the oracle's BFS, which no decision uses. Nothing on disk changes.
 
-With ``--decisions`` (RCVL), every vicinity decision of the same episodes is split too. From state
-s towards target t the proposer scores the candidates C (the target's vicinity, less the excluded
-cells) and picks c*. Through a candidate c the way is d(s, c) + d(c, t) steps. Coverage is
-min_C d(s, c) + d(c, t) - d(s, t), what the best candidate on offer adds: the vicinity's fault.
+With ``--decisions`` (RCVL), every vicinity decision of the same episodes is split instead. From
+state s towards target t the proposer scores the candidates C (the target's vicinity, less the
+excluded cells) and picks c*. Through a candidate c the way is d(s, c) + d(c, t) steps. Coverage
+is min_C d(s, c) + d(c, t) - d(s, t), what the best candidate on offer adds: the vicinity's fault.
 Ranking is d(s, c*) + d(c*, t) - min_C (...), what the pick adds beyond that best: the values'
 fault. Prints both means (steps per decision), how often each is positive, the candidates per
 decision, how often the pick is the best on offer, and, where it is not, how often a best one lay
 within the step tiebreak's margin of the highest Q (the low level's step estimates chose against
 it) rather than outside (the high level's values rated it a run worse).
+
+``--decide candidate_q=mean`` (any agent key) makes the trained agents decide by another rule; for
+a key that also shapes training, such as ``candidate_q``, that probes the values learned, and is
+not a run trained with it.
 """
 
 from __future__ import annotations
@@ -32,12 +37,19 @@ from pathlib import Path
 
 import numpy as np
 
+from subgoal.experiments.config import apply, parse_set
 from subgoal.experiments.evaluation import TEST_STREAM
 from subgoal.experiments.trainer import Trainer
 
 
-def excess(run: Path, episodes: int, draws_offset: int) -> dict[str, float]:
+def load(run: Path, decide: dict) -> Trainer:
     trainer = Trainer.load(run, quiet=True)
+    apply(trainer.algo.cfg, decide, "agent.")  # the proposer reads the same config object
+    return trainer
+
+
+def excess(run: Path, episodes: int, draws_offset: int, decide: dict) -> dict[str, float]:
+    trainer = load(run, decide)
     world, oracle, algo = trainer.world, trainer.oracle, trainer.algo
     rng = np.random.default_rng([trainer.cfg.seed + draws_offset, TEST_STREAM])
     starts, goals = world.sample_start_goal(rng, episodes)
@@ -70,8 +82,8 @@ def excess(run: Path, episodes: int, draws_offset: int) -> dict[str, float]:
     }
 
 
-def decisions(run: Path, episodes: int, draws_offset: int) -> dict[str, float]:
-    trainer = Trainer.load(run, quiet=True)
+def decisions(run: Path, episodes: int, draws_offset: int, decide: dict) -> dict[str, float]:
+    trainer = load(run, decide)
     world, oracle, algo = trainer.world, trainer.oracle, trainer.algo
     proposer = algo.proposer
     seen: list[tuple[int, int, np.ndarray, int, np.ndarray]] = []
@@ -126,16 +138,20 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=1000)
     parser.add_argument("--draws-offset", type=int, default=0, help="test on the draws of test seed seed + K")
     parser.add_argument("--decisions", action="store_true", help="split every vicinity decision instead (RCVL)")
+    parser.add_argument("--decide", action="append", default=[], metavar="KEY=VALUE", help="an agent key to decide by")
     args = parser.parse_args()
+    decide = parse_set(args.decide)
     tic = time.perf_counter()
     rows = []
     for run in args.runs:
-        row = (decisions if args.decisions else excess)(run, args.episodes, args.draws_offset)
+        row = (decisions if args.decisions else excess)(run, args.episodes, args.draws_offset, decide)
         rows.append(row)
         print(f"{run}: " + ", ".join(f"{k} {v:.3f}" for k, v in row.items()), flush=True)
     if len(rows) > 1:
         print(f"mean of {len(rows)} runs: " + ", ".join(f"{k} {np.mean([r[k] for r in rows]):.3f}" for k in rows[0]))
     draws = f"test seed = seed + {args.draws_offset}" if args.draws_offset else "the runs' own test draws"
+    if decide:
+        draws += f", deciding by {decide}"
     print(f"{args.episodes} episodes a run, {draws}; {time.perf_counter() - tic:.0f} s")
 
 
