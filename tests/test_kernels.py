@@ -131,16 +131,23 @@ def _autograd_sac_step(sac: GoalSAC, batch, noise: torch.Tensor):
     a = torch.tanh(z)
     log_prob = (-0.5 * ((z - mu) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(1)
     log_prob = log_prob - torch.log(1 - a.pow(2) + 1e-6).sum(1)
-    q_pi = critics(torch.cat([sg, (a + 1) / 2], 1)).squeeze(2).min(dim=0).values
+    u = (a + 1) / 2  # the box point scaled to [0, 1], or its hat weights (networks.hat_features)
+    if cfg.encoding == "grid":
+        u = torch.clamp(1 - ((u * ref.box)[:, ref._axis_of] - ref._centres).abs(), min=0)
+    q_pi = critics(torch.cat([sg, u], 1)).squeeze(2).min(dim=0).values
     nn.functional.mse_loss(v(sg).squeeze(1), (q_pi - cfg.alpha * log_prob).detach()).backward()
     (cfg.alpha * log_prob - q_pi).mean().backward()
     return critic_grads, grads(actor), grads(v)
 
 
-@pytest.mark.parametrize("expectile", [0.5, 0.9])
-def test_sac_step_equals_the_autograd_sac_step(expectile):
-    world = World(resolve_layout("FourRooms-10x10"), "position")
-    sac = GoalSAC(world, SACConfig(hidden=(32, 32, 32), expectile=expectile), np.random.default_rng(0))
+@pytest.mark.parametrize(
+    "expectile,encoding,goal_mode",
+    [(0.5, "onehot", "position"), (0.9, "onehot", "position"), (0.5, "grid", "position"), (0.5, "grid", "pose")],
+)
+def test_sac_step_equals_the_autograd_sac_step(expectile, encoding, goal_mode):
+    world = World(resolve_layout("FourRooms-10x10"), goal_mode)
+    cfg = SACConfig(hidden=(32, 32, 32), expectile=expectile, encoding=encoding)
+    sac = GoalSAC(world, cfg, np.random.default_rng(0))
     rng = np.random.default_rng(2)
     batch = _batch(rng, world)
     batch["action"] = sac.grid_ids(rng.integers(0, world.n_goals, 64)).astype(np.int32)

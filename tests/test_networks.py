@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from subgoal.learners.networks import Encoder, EnsembleMLP
+from subgoal.learners.networks import Encoder, EnsembleMLP, hat_features
 from subgoal.worlds import World, resolve_layout
 
 
@@ -33,6 +33,15 @@ def test_encodings():
     assert np.allclose(onehot.states([p]).numpy(), [[1.0, 3 / 14, 0, 0, 0, 1]])
     pos = Encoder(World(resolve_layout("FourRooms-15x15"), "position"), "onehot")
     assert pos.goal_dim == 2 and pos.pose_dim == 6
+    grid = Encoder(world, "grid").states([p]).numpy()[0]  # one weight per column, row, direction
+    assert grid.shape == (15 + 15 + 4,) and grid.sum() == 3
+    assert grid[14] == 1 and grid[15 + 3] == 1 and grid[30 + 3] == 1
+
+
+def test_hat_features_are_one_hot_at_cell_centres_and_shared_between_them():
+    assert hat_features(np.array([2.5]), 5).tolist() == [[0, 0, 1, 0, 0]]
+    assert np.allclose(hat_features(np.array([2.75]), 5), [[0, 0, 0.75, 0.25, 0]])
+    assert np.allclose(hat_features(np.array([0.1]), 3), [[0.6, 0, 0]])  # the box's edge, before the first centre
 
 
 def test_numpy_critic_scores_equal_the_torch_critics_and_follow_updates():

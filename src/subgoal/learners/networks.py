@@ -15,8 +15,8 @@ from torch import nn
 
 from subgoal.worlds.core import N_DIRS, World
 
-EncodingName = Literal["raw", "onehot"]
-ENCODINGS: tuple[str, ...] = ("raw", "onehot")
+EncodingName = Literal["raw", "onehot", "grid"]
+ENCODINGS: tuple[str, ...] = ("raw", "onehot", "grid")
 
 
 def validate_learner(cfg, prefix: str) -> None:
@@ -100,10 +100,23 @@ class EnsembleMLP(nn.Module):
         return h
 
 
+def hat_features(u: np.ndarray, n: int) -> np.ndarray:
+    """Each value of ``u`` (in [0, n), cell k spanning [k, k + 1)) as n piecewise-linear "hat"
+    weights max(0, 1 - |u - (k + 1/2)|): one-hot at a cell's centre, shared between the two
+    nearest cells elsewhere, so a continuous point keeps a gradient."""
+    centres = np.arange(n, dtype=np.float32) + 0.5
+    return np.maximum(0.0, 1.0 - np.abs(np.asarray(u, np.float32)[..., None] - centres)).astype(np.float32)
+
+
 def _pose_features(xyd: np.ndarray, world: World, encoding: EncodingName) -> np.ndarray:
     if encoding == "raw":
         # The original fed the integers as floats, unscaled.
         return xyd.astype(np.float32)
+    if encoding == "grid":
+        # One weight per column, row and direction: neighbouring cells differ in two inputs by 1
+        # whatever the world's size, where scaled coordinates differ by 1 / width.
+        sizes = (world.layout.width, world.layout.height, N_DIRS)[: xyd.shape[1]]
+        return np.concatenate([hat_features(xyd[:, k] + 0.5, n) for k, n in enumerate(sizes)], axis=1)
     # Coordinates scaled to [0, 1], direction one-hot: every input on the same scale.
     scale = np.array([max(world.layout.width - 1, 1), max(world.layout.height - 1, 1)], dtype=np.float32)
     xy = xyd[:, :2].astype(np.float32) / scale

@@ -22,6 +22,7 @@ from subgoal.learners.networks import (
     Encoder,
     EncodingName,
     EnsembleMLP,
+    hat_features,
     mlp,
     numpy_forward,
     on_device,
@@ -39,7 +40,9 @@ class SACConfig:
 
     Attributes:
         hidden: Widths of every network (Table A.4: (128,)*4).
-        encoding: State/goal input encoding, as the low level's.
+        encoding: State/goal input encoding, as the low level's; ``"grid"`` encodes the critics'
+            subgoal input the same way (hat weights per column, row and direction), where the
+            others give it as box coordinates scaled to [0, 1].
         lr: AdamW learning rate of actor, critics and value (3e-4).
         weight_decay: AdamW weight decay (torch default 0.01).
         alpha: Entropy weight, fixed (Table A.4: 1).
@@ -161,7 +164,9 @@ class GoalSAC:
 
     Actions live in the box [0, W) x [0, H) [x [0, 4)]; a proposal is the box
     point floored onto the grid. The critics see an action as box coordinates
-    scaled to [0, 1]; a stored (integer) subgoal sits at its cell's centre.
+    scaled to [0, 1], or with the ``grid`` encoding as hat weights over the columns,
+    rows and directions (``networks.hat_features``); a stored (integer) subgoal sits
+    at its cell's centre.
 
     Args:
         world: Sizes and encodings; ``world.goal_mode`` sets the subgoal space.
@@ -179,10 +184,17 @@ class GoalSAC:
             [world.layout.width, world.layout.height] + ([N_DIRS] if pose_mode else []), dtype=torch.float32
         )
         self.n_act = len(self.box)
+        self._grid = cfg.encoding == "grid"
+        self._dims = self.box.numpy().astype(np.int64)
+        # With hat weights: one input per column, row (and direction), its axis and its centre.
+        self._axis_of = torch.from_numpy(np.repeat(np.arange(self.n_act), self._dims)).to(device)
+        centres = np.concatenate([np.arange(n) + 0.5 for n in self._dims]).astype(np.float32)
+        self._centres = torch.from_numpy(centres).to(device)
+        self.action_dim = int(self._dims.sum()) if self._grid else self.n_act
         sg_in = self.encoder.pose_dim + self.encoder.goal_dim
         hidden = tuple(cfg.hidden)
         self.actor = Actor(sg_in, hidden, self.n_act).to(device)
-        self.critics = EnsembleMLP(2, sg_in + self.n_act, hidden, 1).to(device)  # Q1 and Q2
+        self.critics = EnsembleMLP(2, sg_in + self.action_dim, hidden, 1).to(device)  # Q1 and Q2
         self.v = mlp(sg_in, hidden, 1).to(device)
         self.v_target = mlp(sg_in, hidden, 1).to(device)
         self.v_target.load_state_dict(self.v.state_dict())
@@ -198,10 +210,12 @@ class GoalSAC:
         self.buffer = ReplayBuffer(cfg.buffer_size, HIGH_FIELDS)
         # Actions are stored as grid ids over the whole box, walls included, so that a
         # proposal onto a wall can be penalised like any other. The critics see the box
-        # coordinates of the cell centre, scaled to [0, 1].
-        self._dims = self.box.numpy().astype(np.int64)
+        # coordinates of the cell centre, scaled to [0, 1], or the cell's hat weights.
         grid = np.stack(np.unravel_index(np.arange(int(np.prod(self._dims))), self._dims[::-1]), axis=1)[:, ::-1]
-        self._action_np = (grid.astype(np.float32) + 0.5) / self.box.numpy()
+        if self._grid:
+            self._action_np = np.concatenate([hat_features(grid[:, k] + 0.5, n) for k, n in enumerate(self._dims)], 1)
+        else:
+            self._action_np = (grid.astype(np.float32) + 0.5) / self.box.numpy()
         self.action_table = torch.from_numpy(self._action_np).to(device)
         self._box = self.box.to(device)
         self._v_params, self._vt_params = list(self.v.parameters()), list(self.v_target.parameters())
@@ -309,7 +323,8 @@ class GoalSAC:
         alpha log pi - min Q (the twin critics fixed), then the target V follows."""
         cfg = self.cfg
         a, log_prob = self._actor_kernel.forward(sg)
-        sa_pi = torch.cat([sg, (a + 1) / 2], 1)  # the box point, scaled to [0, 1]
+        features, offsets = self._actor_action_features(a)
+        sa_pi = torch.cat([sg, features], 1)
         q = self._critics_kernel.forward(sa_pi)[:, :, 0]
         q_pi, lower = q.min(dim=0)
         v_error = self._v_kernel.forward(sg)[0, :, 0] - (q_pi - cfg.alpha * log_prob)
@@ -319,9 +334,26 @@ class GoalSAC:
         n = len(q_pi)  # actor loss: mean(alpha log pi - min Q)
         d_q = torch.zeros_like(q).scatter_(0, lower.unsqueeze(0), -1.0 / n).unsqueeze(2)
         d_sa = self._critics_kernel.backward(d_q, weight_grads=False, input_grad=True)
-        self._actor_kernel.backward(d_sa[:, -self.n_act :] / 2, torch.full_like(log_prob, cfg.alpha / n))
+        d_a = self._action_gradient(d_sa[:, -self.action_dim :], offsets)
+        self._actor_kernel.backward(d_a, torch.full_like(log_prob, cfg.alpha / n))
         adamw_step(self.optimizers["actor"])
         torch._foreach_lerp_(self._vt_params, self._v_params, cfg.tau)
+
+    def _actor_action_features(self, a: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The critics' input for the actor's actions in [-1, 1]: the box point scaled to [0, 1],
+        or its hat weights; with them, each weight's offset from its cell centre (for the gradient)."""
+        if not self._grid:
+            return (a + 1) / 2, None
+        offsets = ((a + 1) / 2 * self._box)[:, self._axis_of] - self._centres
+        return (1 - offsets.abs()).clamp_(min=0), offsets
+
+    def _action_gradient(self, d_features: torch.Tensor, offsets: torch.Tensor | None) -> torch.Tensor:
+        """d loss / d a from d loss / d (the critics' action input)."""
+        if offsets is None:
+            return d_features / 2
+        d_u = -(d_features * offsets.sign() * (offsets.abs() < 1))  # a hat's slope is -sign(offset) inside it
+        per_axis = torch.zeros(len(d_u), self.n_act, dtype=d_u.dtype, device=d_u.device)
+        return per_axis.index_add_(1, self._axis_of, d_u) * (self._box / 2)
 
     # --- checkpointing ------------------------------------------------------------------
     def state_dict(self) -> dict:
