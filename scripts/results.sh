@@ -60,7 +60,9 @@ OUT=docs/results.md
       echo "Added on 2026-12-17 (AMD EPYC, three processes on the two cores): \`-expectile0.9\` is \`--episodes 10000"
       echo "--set agent.high.expectile=0.9\` (compare the \`scale\` study's seed 0 tested at 10k: 0.993, steps / optimal"
       echo "1.122); \`rcvl-BraidMaze-21x21-s0-s0-1500ep\` is the first look at a generated maze, \`--episodes 1500 --set"
-      echo "protocol.test_episodes=200\` (BraidMaze-21x21-s0: H_h 62, step limit 489)."
+      echo "protocol.test_episodes=200\` (BraidMaze-21x21-s0: H_h 62, step limit 489). Three more 10k levers on seed 0"
+      echo "(\`--set protocol.update_process=false\`, three to four processes on the two cores): \`-stepcost0.1\` and"
+      echo "\`-stepcost0.25\` (\`agent.high_step_cost\`), \`-highgrid\` (\`agent.high.encoding=grid\`)."
     fi
     if [ "$group" = acceptance ]; then
       echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"
