@@ -21,45 +21,28 @@ def test_lrgp_learns_empty_5x5(tmp_path):
     assert result["subgoals_per_episode"] > 0 and 0 < result["low_success"] <= 1
 
 
-def test_rcvl_learns_four_rooms_9x9(tmp_path):
-    """A real learning run: FourRooms 9x9 ("10x10"), 700 episodes, seed 0, a 200-episode test.
+# Real learning runs, seed 0, 200-episode tests, with today's defaults. The bars leave a margin for
+# floating-point differences between machines, not for a worse agent: 0.08 below the measured
+# success, about 0.1 above the measured steps / optimal.
+RCVL_LEARNS = [
+    # FourRooms 9x9 ("10x10"), measured 2026-12-16 (session 7): success 0.93, steps / optimal 1.241
+    ("FourRooms-10x10", 700, 0.85, 1.35),
+    # a generated world, 74 cells, longest shortest path 42, H_h 17 by the size rule; measured
+    # 2026-12-17 (session 12): 0.88, 1.595 (the perfect Maze-11x11-s0 reaches 0.57 in as many episodes)
+    ("BraidMaze-11x11-s0", 1000, 0.80, 1.70),
+]
 
-    Measured with today's defaults (2026-12-16, session 7): success 0.93, steps / optimal 1.241.
-    The bars leave a margin for floating-point differences between machines, not for a worse agent:
-    success >= 0.85 (0.08 below), steps / optimal <= 1.35 (0.11 above)."""
+
+@pytest.mark.parametrize("env,episodes,success,steps_over_optimal", RCVL_LEARNS)
+def test_rcvl_learns(tmp_path, env, episodes, success, steps_over_optimal):
     run = train(
-        tmp_path,
-        "rcvl",
-        algo="rcvl",
-        env="FourRooms-10x10",
-        episodes=700,
-        extra=["--set", "protocol.test_episodes=200"],
+        tmp_path, "rcvl", algo="rcvl", env=env, episodes=episodes, extra=["--set", "protocol.test_episodes=200"]
     )
     result = json.loads((run / "test.json").read_text())
-    assert result["success_rate"] >= 0.85
-    assert result["steps_over_optimal"] <= 1.35
+    assert result["success_rate"] >= success
+    assert result["steps_over_optimal"] <= steps_over_optimal
     vicinity = read_metrics(run)["vicinity_mean_size"]  # diagnostics.csv, one row an evaluation
-    assert len(vicinity) == 700 // 25 and vicinity[-1] > vicinity[0] > 0  # the memory fills as it trains
-
-
-def test_rcvl_learns_a_generated_braided_maze_11x11(tmp_path):
-    """A real learning run in a generated world: BraidMaze-11x11-s0 (74 cells, longest shortest
-    path 42, H_h 17 by the size rule), 1000 episodes, seed 0, a 200-episode test.
-
-    Measured with today's defaults (2026-12-17, session 12): success 0.88, steps / optimal 1.595
-    (a perfect maze, Maze-11x11-s0, reaches 0.57 in as many episodes). The bars leave the margin of
-    the 9x9 test: success >= 0.80, steps / optimal <= 1.70."""
-    run = train(
-        tmp_path,
-        "rcvl",
-        algo="rcvl",
-        env="BraidMaze-11x11-s0",
-        episodes=1000,
-        extra=["--set", "protocol.test_episodes=200"],
-    )
-    result = json.loads((run / "test.json").read_text())
-    assert result["success_rate"] >= 0.80
-    assert result["steps_over_optimal"] <= 1.70
+    assert len(vicinity) == episodes // 25 and vicinity[-1] > vicinity[0] > 0  # the memory fills as it trains
 
 
 @pytest.mark.parametrize("algo", ["rcvl", "lrgp"])
