@@ -17,3 +17,14 @@ grid:
   agent.high_reward:
   - runs
   - steps
+claims:
+- says: 'our hypothesis, not the thesis''s: a cost in steps shortens the path'
+  metric: test_steps_over_optimal
+  a: high_reward=steps
+  b: high_reward=runs
+  expect: less
+- says: and keeps the success
+  metric: test_success
+  a: high_reward=steps
+  b: high_reward=runs
+  expect: equal
