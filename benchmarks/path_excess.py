@@ -1,7 +1,7 @@
 """Where a trained hierarchy's extra steps come from: the high level's waypoints or the low level's runs.
 
     python benchmarks/path_excess.py RUN_DIR [RUN_DIR ...] [--episodes 1000] [--draws-offset K] [--decisions]
-        [--decide KEY=VALUE ...]
+        [--decide KEY=VALUE ...] [--low-estimates]
 
 For each run's newest checkpoint, the greedy test on the run's own test draws (or those of test
 seed ``seed + K``), episode by episode. For every successful episode: the optimum (the shortest
@@ -23,6 +23,9 @@ fault. Prints both means (steps per decision), how often each is positive, the c
 decision, how often the pick is the best on offer, and, where it is not, how often a best one lay
 within the step tiebreak's margin of the highest Q (the low level's step estimates chose against
 it) rather than outside (the high level's values rated it a run worse).
+
+``--low-estimates`` instead compares the low level's step estimates (``expected_steps``, which the
+step tiebreak adds up) with the true distance on 3,000 random pose pairs, by distance.
 
 ``--decide candidate_q=mean`` (any agent key) makes the trained agents decide by another rule; for
 a key that also shapes training, such as ``candidate_q``, that probes the values learned, and is
@@ -132,6 +135,23 @@ def decisions(run: Path, episodes: int, draws_offset: int, decide: dict) -> dict
     }
 
 
+def low_estimates(run: Path, pairs: int = 3000) -> None:
+    trainer = Trainer.load(run, quiet=True)
+    world, oracle, low = trainer.world, trainer.oracle, trainer.algo.learners.low
+    rng = np.random.default_rng(0)
+    starts, goals = rng.integers(0, world.n_poses, pairs), rng.integers(0, world.n_poses, pairs)
+    true = oracle.pose_distances(starts)[np.arange(pairs), goals]
+    estimate = low.expected_steps(starts, goals)
+    for lo, hi in [(1, 4), (4, 8), (8, 12), (12, 20), (20, 40), (40, 80), (80, 200)]:
+        m = (true >= lo) & (true < hi)
+        if m.sum() > 1:
+            err = np.abs(estimate[m] - true[m]).mean()
+            print(
+                f"{run}: true {lo}-{hi - 1} steps, {m.sum()} pairs: estimate {estimate[m].mean():.1f} against "
+                f"{true[m].mean():.1f}, mean absolute error {err:.1f}"
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", type=Path, nargs="+")
@@ -139,8 +159,13 @@ def main() -> None:
     parser.add_argument("--draws-offset", type=int, default=0, help="test on the draws of test seed seed + K")
     parser.add_argument("--decisions", action="store_true", help="split every vicinity decision instead (RCVL)")
     parser.add_argument("--decide", action="append", default=[], metavar="KEY=VALUE", help="an agent key to decide by")
+    parser.add_argument("--low-estimates", action="store_true", help="the low level's step estimates by distance")
     args = parser.parse_args()
     decide = parse_set(args.decide)
+    if args.low_estimates:
+        for run in args.runs:
+            low_estimates(run)
+        return
     tic = time.perf_counter()
     rows = []
     for run in args.runs:
