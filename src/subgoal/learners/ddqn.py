@@ -30,9 +30,10 @@ class DDQNConfig:
 
     Attributes:
         hidden: Hidden layer widths. Table A.3: (128,)*4; the original code (256, 256).
-        encoding: ``"raw"`` (the original's unscaled integers) or ``"onehot"`` (scaled
-            x, y and one-hot direction). Raw is the default by measurement: on Empty
-            15x15 it gave shorter paths (benchmarks/ddqn_variants.py, docs/results.md).
+        encoding: ``"raw"`` (the original's unscaled integers), ``"onehot"`` (scaled
+            x, y and one-hot direction) or ``"grid"`` (one-hot column, row and direction).
+            Raw is the default by measurement: on Empty 15x15 it gave shorter paths than
+            onehot (benchmarks/ddqn_variants.py, docs/results.md).
         lr: AdamW learning rate (Table A.3: 3e-4).
         weight_decay: AdamW weight decay (torch default 0.01, "AdamW (default)").
         gamma: Discount (Table A.3: 1).
