@@ -168,27 +168,33 @@ def _selected(study, only: list[str] | None) -> list:
     return [t for t in study.trials if any(fnmatch.fnmatchcase(t.name, pattern) for pattern in only)]
 
 
+def _refusal(study, out: Path, trials: list, only: list[str] | None) -> str | None:
+    """Why a study command leaves ``out`` alone: no trial selected, or ``out`` holds another study."""
+    from subgoal.experiments.config import load_yaml
+    from subgoal.experiments.study import same_trials
+
+    if not trials:
+        return f"no trial of {study.name} matches {' '.join(only or [])}"
+    previous = out / "study.yaml"
+    if previous.is_file() and not same_trials(load_yaml(previous), study.spec):
+        return f"{out} holds another study; choose another --out"
+    return None
+
+
 def _run_study(study, out: Path, args) -> int:
     from subgoal.experiments.executors import run_trials
-    from subgoal.experiments.study import same_trials, save_spec
+    from subgoal.experiments.study import save_spec
     from subgoal.experiments.study_report import study_report
 
     trials = _selected(study, args.only)
-    if not trials:
-        print(f"subgoal study: error: no trial of {study.name} matches {' '.join(args.only)}", file=sys.stderr)
+    if refusal := _refusal(study, out, trials, args.only):
+        print(f"subgoal study: error: {refusal}", file=sys.stderr)
         return 2
     from subgoal.experiments.adopt import adopt_run, matching_trial
     from subgoal.experiments.executors import trial_dir
 
     adopted = [(source, *matching_trial(source, study.trials)) for source in args.adopt or []]
     out.mkdir(parents=True, exist_ok=True)
-    previous = out / "study.yaml"
-    if previous.is_file():
-        from subgoal.experiments.config import load_yaml
-
-        if not same_trials(load_yaml(previous), study.spec):
-            print(f"subgoal study: error: {out} holds another study; choose another --out", file=sys.stderr)
-            return 2
     save_spec(study, out)
     for source, trial, test in adopted:
         adopt_run(source, trial, test, trial_dir(out, trial))
@@ -228,16 +234,11 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
 def _study_status(study, out: Path, only: list[str] | None) -> int:
     """Each selected trial's state, and what is left to train; runs nothing and writes nothing."""
-    from subgoal.experiments.config import load_yaml
     from subgoal.experiments.executors import trial_state
-    from subgoal.experiments.study import same_trials
 
     trials = _selected(study, only)
-    if not trials:
-        print(f"subgoal study: error: no trial of {study.name} matches {' '.join(only)}", file=sys.stderr)
-        return 2
-    if (out / "study.yaml").is_file() and not same_trials(load_yaml(out / "study.yaml"), study.spec):
-        print(f"subgoal study: error: {out} holds another study; choose another --out", file=sys.stderr)
+    if refusal := _refusal(study, out, trials, only):
+        print(f"subgoal study: error: {refusal}", file=sys.stderr)
         return 2
     states = [trial_state(out, t) for t in trials]
     print(f"study {study.name}: {len(trials)} of {len(study.trials)} trials in {out}")
