@@ -108,7 +108,8 @@ def hat_features(u: np.ndarray, n: int) -> np.ndarray:
     return np.maximum(0.0, 1.0 - np.abs(np.asarray(u, np.float32)[..., None] - centres)).astype(np.float32)
 
 
-def _pose_features(xyd: np.ndarray, world: World, encoding: EncodingName) -> np.ndarray:
+def pose_features(xyd: np.ndarray, world: World, encoding: EncodingName) -> np.ndarray:
+    """Network inputs of (x, y[, direction]) rows, walls included, in ``encoding``."""
     if encoding == "raw":
         # The original fed the integers as floats, unscaled.
         return xyd.astype(np.float32)
@@ -138,8 +139,8 @@ class Encoder:
             raise ValueError(f"unknown encoding {encoding!r}; choose one of {', '.join(ENCODINGS)}")
         self.encoding = encoding
         self.device = torch.device(device)
-        self.pose_np = _pose_features(world.pose_xyd, world, encoding)
-        self.goal_np = _pose_features(world.goal_xy(np.arange(world.n_goals)), world, encoding)
+        self.pose_np = pose_features(world.pose_xyd, world, encoding)
+        self.goal_np = pose_features(world.goal_xy(np.arange(world.n_goals)), world, encoding)
         self.pose_table = torch.from_numpy(self.pose_np).to(self.device)
         self.goal_table = torch.from_numpy(self.goal_np).to(self.device)
         self.pose_dim = self.pose_table.shape[1]

@@ -22,10 +22,10 @@ from subgoal.learners.networks import (
     Encoder,
     EncodingName,
     EnsembleMLP,
-    hat_features,
     mlp,
     numpy_forward,
     on_device,
+    pose_features,
     validate_learner,
 )
 from subgoal.learners.replay import ReplayBuffer
@@ -213,7 +213,7 @@ class GoalSAC:
         # coordinates of the cell centre, scaled to [0, 1], or the cell's hat weights.
         grid = np.stack(np.unravel_index(np.arange(int(np.prod(self._dims))), self._dims[::-1]), axis=1)[:, ::-1]
         if self._grid:
-            self._action_np = np.concatenate([hat_features(grid[:, k] + 0.5, n) for k, n in enumerate(self._dims)], 1)
+            self._action_np = pose_features(grid, world, "grid")
         else:
             self._action_np = (grid.astype(np.float32) + 0.5) / self.box.numpy()
         self.action_table = torch.from_numpy(self._action_np).to(device)
