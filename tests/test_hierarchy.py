@@ -85,8 +85,12 @@ def test_vicinity_radius_and_symmetry():
     legacy = VicinityMemory(world)
     legacy.load_state_dict({"members": dense})  # a checkpoint of one byte a pair
     assert all(legacy.candidates(c).tolist() == v3.candidates(c).tolist() for c in cell)
+    assert v3.steps_from(cell[0])[cell].tolist() == [0, 1, 2, 3] == v.steps_from(cell[0])[cell].tolist()
+    assert v.steps_from(cell[3])[cell].tolist() == [-1, -1, -1, 0]  # one way: the memory leads only onwards
+    assert np.array_equal(legacy.links, v3.links)  # rebuilt from the loaded vicinities
     big = VicinityMemory(World(resolve_layout("FourRooms-51x51")))
     assert big.bits.nbytes == 2504 * 1252  # one bit per (cell, pose) pair: 3.1 MB
+    assert big.links.nbytes == 2504 * 313  # and per (cell, cell) pair: 0.8 MB
 
 
 class OptimalLow:
@@ -204,6 +208,33 @@ def test_step_tiebreak_prefers_the_shorter_walk_among_near_best_candidates(mode,
         assert algo.proposer.propose(state, target, ctx)[0] == cands[pick]
 
 
+@pytest.mark.parametrize("mode, picks", [("never", (0, 0)), ("test", (0, 1)), ("always", (1, 1))])
+def test_memory_search_keeps_the_candidates_the_memory_leads_to_in_fewest_steps(mode, picks):
+    algo, world = make_rcvl(memory_search=mode, step_tiebreak="never")
+    cell = world.cell_index
+    target = world.pose_id(10, 0, 0)
+    cands = [world.pose_id(9, 0, 2), world.pose_id(10, 1, 3)]  # the critic prefers the first
+    vicinity = algo.proposer.vicinity
+    vicinity.add([cell(10, 0)] * 2, cands)
+    state = world.pose_id(10, 5, 3)
+    vicinity.add_solution([state, world.pose_id(10, 3, 3), cands[1]], radius=1, symmetric=False)  # 2 steps
+    vicinity.add_solution([state, world.pose_id(7, 3, 3), world.pose_id(8, 1, 0), cands[0]], 1, False)  # 3
+    assert vicinity.steps_from(cell(10, 5))[[cell(10, 1), cell(9, 0), cell(10, 0), cell(0, 14)]].tolist() == [
+        2,
+        3,
+        3,
+        -1,
+    ]
+    scores = {cands[0]: -1.0, cands[1]: -2.0}
+    algo.learners.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
+    for train, pick in zip((True, False), picks):
+        ctx = EpisodeContext(train, [target], None if train else np.random.default_rng(0))
+        assert algo.proposer.propose(state, target, ctx)[0] == cands[pick]
+    far = world.pose_id(0, 14, 0)  # a state the memory leads nowhere from: the critic ranks them all
+    ctx = EpisodeContext(False, [target], np.random.default_rng(0))
+    assert algo.proposer.propose(far, target, ctx)[0] == cands[0]
+
+
 def test_expected_steps_reads_the_low_value_as_steps():
     algo, world = make_rcvl()
     for gamma, d in ((1.0, np.array([1.0, 2.0, 7.0])), (0.9, np.array([1.0, 3.0, 12.0]))):
@@ -311,6 +342,32 @@ def test_a_step_cost_adds_each_tuples_steps_to_its_runs_and_to_the_penalty():
     assert penalty.tolist() == [-(algo.cfg.high_horizon + 0.25 * world.max_steps)]
     with pytest.raises(ValueError, match="high_step_cost"):
         RCVLConfig(high_reward="steps", high_step_cost=0.25).validate()
+
+
+def test_a_tuple_cap_keeps_that_many_of_an_episodes_tuples_drawn_from_all_its_chains():
+    def stored_by(**overrides):
+        algo, _ = make_rcvl(**overrides)
+        stored = []
+        algo.learners.high.store = lambda *columns: stored.append([np.asarray(c) for c in columns])
+        chains = [
+            HighChain(states=list(range(10, 18)), costs=list(range(8))),
+            HighChain(states=[40, 41, 42], costs=[0, 1, 2]),
+        ]
+        record = EpisodeRecord(
+            success=True, failure="", steps=9, proposals=9, low_runs=9, low_successes=9, solution=list(range(10, 18)),
+            chains=chains, low_states=[], low_actions=[], low_next=[], low_goals=[], penalties=[],
+        )  # fmt: skip
+        algo.learners.store(record)
+        (tuples,) = stored
+        return {tuple(x) for x in zip(*(v.tolist() for v in tuples))}, len(tuples[0])
+
+    everything, n_all = stored_by()
+    assert n_all == len(mc_tuples(list(range(10, 18)), "thesis")["state"]) + 3 == 66  # both chains, one store
+    kept, n_kept = stored_by(high_max_tuples=20)
+    assert n_kept == 20 and len(kept) == 20 and kept <= everything  # distinct tuples, each one of the episode's
+    assert stored_by(high_max_tuples=66) == (everything, 66)  # a cap the episode does not reach keeps all
+    with pytest.raises(ValueError, match="high_max_tuples"):
+        RCVLConfig(high_max_tuples=-1).validate()
 
 
 def test_value_estimation_targets_replace_returns_where_the_critic_rates_the_detour_higher():

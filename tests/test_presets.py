@@ -90,6 +90,7 @@ HIERARCHY_THESIS = {
     "agent.mc_variant": "thesis",  # T §4.3.3's worked example, one-run tuples included
     "agent.high_reward": "runs",  # T §4.3.3: minus the number of subgoals
     "agent.high_step_cost": 0.0,  # T §4.3.3: the steps inside a run cost nothing
+    "agent.high_max_tuples": 0,  # T §4.3.3: every tuple of the chain
     "agent.subgoal_match": "pose",  # T Alg. 4 l. 22, Alg. 3 l. 20: achieved = (s' == g)
     "agent.low_learning": True,  # T §5.2.2: the low level learns throughout
     "agent.shortcut": "never",  # T Alg. 4 l. 9: the decision targets the stack's top
@@ -112,6 +113,7 @@ RCVL_THESIS = {
     "agent.exclude_stack": False,  # T Alg. 6: every vicinity state is a candidate
     "agent.step_tiebreak": "never",  # T Alg. 6: the argmax of Q
     "agent.step_tiebreak_margin": 1.0,  # inert with step_tiebreak never
+    "agent.memory_search": "never",  # T Alg. 6: the critic ranks every candidate
     "agent.value_estimation": False,  # T §4.5.4: Monte-Carlo returns are the method, the variant an ablation
     "agent.preliminary.samples": 0,  # T Table A.2
     "agent.preliminary.repetitions": 5,  # T Table A.2

@@ -63,6 +63,10 @@ class HierarchyConfig:
         high_step_cost: Ours, with ``high_reward: runs``: every primitive step a tuple's runs took
             adds this many runs to its cost (and max_steps times it to the penalty), so that among
             plans of as many runs the critics themselves prefer the shorter (0: the thesis).
+        high_max_tuples: Ours: at most this many of an episode's Monte-Carlo tuples go into the high
+            replay, drawn uniformly (0: all of them, the thesis). A chain of n states gives about
+            n^3 / 6 tuples: a wandering 90-run episode in a maze 120,000, so that the replay of a
+            million held only its last few episodes.
         subgoal_match: When a subgoal counts as reached: ``"pose"``, the exact 3-D state (thesis,
             original), or ``"cell"``, any direction on its cell (ours: a waypoint's direction costs
             turns that the path does not need). The episode's goal always needs its exact pose.
@@ -88,6 +92,7 @@ class HierarchyConfig:
     mc_variant: MCVariant = "thesis"
     high_reward: HighReward = "runs"
     high_step_cost: float = 0.0
+    high_max_tuples: int = 0
     subgoal_match: SubgoalMatch = option("pose", paper="pose")
     low_learning: bool = True
     goal_mode: GoalMode = "pose"
@@ -109,6 +114,8 @@ class HierarchyConfig:
             raise ValueError(
                 f"high_step_cost must be >= 0, and 0 unless high_reward is runs; got {self.high_step_cost}"
             )
+        if self.high_max_tuples < 0:
+            raise ValueError(f"high_max_tuples must be >= 0 (0: all), got {self.high_max_tuples}")
         check_choices(self)
 
     def proposal_budget(self, train: bool) -> int:
@@ -206,6 +213,7 @@ class HierarchicalAgent(Algorithm):
             self.rngs,
             high_targets,
             cfg.high_step_cost,
+            cfg.high_max_tuples,
         )
         self.low_level = LowLevel(world, self.learners.low, cfg.low_horizon, cfg.low_horizon_unit)
 

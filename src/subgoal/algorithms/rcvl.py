@@ -84,6 +84,12 @@ class RCVLConfig(HierarchyConfig):
             episodes only) or ``"always"``.
         step_tiebreak_margin: How far below the best Q a candidate may be and still compete on
             steps, in the critic's units (runs by default).
+        memory_search: Ours, not in the thesis: before the critic ranks them, keep only the
+            candidates the vicinity memory itself leads to from the state in the fewest vicinity steps
+            (a breadth-first search over which cells the agent's runs reached from which:
+            ``VicinityMemory.steps_from``; all of them where it leads to none). In a maze the critic
+            cannot rank a far target's candidates: one in two moved the backward chain away from the
+            state (docs/results.md, long horizons). ``"never"`` (Algorithm 6), ``"test"`` or ``"always"``.
         value_estimation: §4.5.4's variant: a tuple's target is Q(s, a, g) where the critic
             rates the detour above V(s, g), else the Monte-Carlo return.
         preliminary: Algorithm 7.
@@ -108,6 +114,7 @@ class RCVLConfig(HierarchyConfig):
     exclude_stack: bool = option(True, test_time=True, legacy=False, paper=False)
     step_tiebreak: DecisionMode = option("test", test_time=True, legacy="never", paper="never")
     step_tiebreak_margin: float = option(1.0, test_time=True)
+    memory_search: DecisionMode = option("never", test_time=True, legacy="never")
     value_estimation: bool = False
     preliminary: PreliminaryConfig = field(default_factory=PreliminaryConfig)
 
@@ -150,6 +157,8 @@ class VicinityProposer:
             candidates = candidates[~np.isin(candidates // N_DIRS, list(excluded))]
         if len(candidates) == 0:  # an unknown vicinity: ask the actor; at test a wall proposal is not repeated
             return actor_proposal(self.high, state, target, ctx, lambda sg: sg < 0)
+        if acts_now(cfg.memory_search, ctx.train):
+            candidates = self._fewest_memory_steps(state, candidates)
         n = len(candidates)
         q = self.high.q_values(np.full(n, state), candidates, np.full(n, target), cfg.candidate_q)
         if acts_now(cfg.step_tiebreak, ctx.train):
@@ -160,6 +169,13 @@ class VicinityProposer:
         else:
             best = int(candidates[int(np.argmax(q))])  # ties: the lowest pose id
         return best, int(self.high.grid_ids([best])[0])
+
+    def _fewest_memory_steps(self, state: int, candidates: np.ndarray) -> np.ndarray:
+        steps = self.vicinity.steps_from(state // N_DIRS)[candidates // N_DIRS]
+        known = steps >= 0
+        if not known.any():
+            return candidates
+        return candidates[known & (steps == steps[known].min())]
 
     def is_legal(self, state: int, subgoal: int, target: int, explore: bool) -> bool:
         return off_own_cells(self.world, state, subgoal, target)

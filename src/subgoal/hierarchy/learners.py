@@ -36,6 +36,8 @@ class HierarchyLearners:
             ``"explore"`` (hindsight goals).
         high_targets: Replaces the tuples' returns as the high level's targets (§4.5.4's value estimation).
         high_step_cost: With ``high_reward`` runs, the runs a primitive step adds to a tuple's cost.
+        high_max_tuples: At most this many Monte-Carlo tuples an episode, drawn uniformly without
+            replacement (from the ``"high"`` stream) among all its chains' tuples; 0 keeps all.
     """
 
     def __init__(
@@ -51,12 +53,13 @@ class HierarchyLearners:
         rngs: dict[str, np.random.Generator],
         high_targets: HighTargets | None = None,
         high_step_cost: float = 0.0,
+        high_max_tuples: int = 0,
     ):
         self.world, self.her, self.mc_variant = world, her, mc_variant
         self.high_reward, self.high_horizon, self.low_learning = high_reward, high_horizon, low_learning
         self.high_step_cost = high_step_cost
-        self.high_targets = high_targets
-        self._her_rng = rngs["explore"]
+        self.high_targets, self.high_max_tuples = high_targets, high_max_tuples
+        self._her_rng, self._tuple_rng = rngs["explore"], rngs["high"]
         self.low = GoalDDQN(world, low, rngs["replay"])
         self.high = GoalSAC(world, high, rngs["high"])
         self.reachable = ReachabilityIndex(world)
@@ -64,13 +67,10 @@ class HierarchyLearners:
     def store(self, record: EpisodeRecord) -> None:
         """Algorithm 4 l. 36-37: Monte-Carlo tuples of every chain and the penalties into the high
         replay, every low transition and its hindsight copies into the low replay."""
-        g_of = self.world.goal_of_pose
-        for chain in record.chains:
-            costs = self._cumulative_costs(chain)
-            tuples = mc_tuples(chain.states, self.mc_variant, costs, chain.starts)
-            if tuples is None:
-                continue
+        tuples = self._episode_tuples(record)
+        if tuples is not None:
             targets = tuples["reward"] if self.high_targets is None else self.high_targets(self.high, tuples)
+            g_of = self.world.goal_of_pose
             self.high.store(
                 tuples["state"],
                 self.high.grid_ids(g_of(tuples["action"])),
@@ -91,6 +91,26 @@ class HierarchyLearners:
             self.store_low(
                 record.low_states[lo:hi], record.low_actions[lo:hi], record.low_next[lo:hi], record.low_goals[lo:hi]
             )
+
+    def _episode_tuples(self, record: EpisodeRecord) -> dict[str, np.ndarray] | None:
+        """The Monte-Carlo tuples of all the episode's chains, at most ``high_max_tuples`` of them."""
+        per_chain = [
+            mc_tuples(chain.states, self.mc_variant, self._cumulative_costs(chain), chain.starts)
+            for chain in record.chains
+        ]
+        per_chain = [t for t in per_chain if t is not None]
+        if not per_chain:
+            return None
+        tuples = (
+            per_chain[0]
+            if len(per_chain) == 1
+            else {k: np.concatenate([t[k] for t in per_chain]) for k in per_chain[0]}
+        )
+        n = len(tuples["state"])
+        if self.high_max_tuples and n > self.high_max_tuples:
+            keep = np.sort(self._tuple_rng.choice(n, self.high_max_tuples, replace=False))
+            tuples = {k: v[keep] for k, v in tuples.items()}
+        return tuples
 
     def _cumulative_costs(self, chain) -> np.ndarray | None:
         """The cost up to each chain state, where a tuple's cost is not its count of runs."""

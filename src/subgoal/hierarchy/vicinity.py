@@ -4,6 +4,10 @@ For every goal cell, the set of states from which that cell was reached within
 ``radius`` low runs. Stored as a bit matrix (cell id x pose id, 8 poses a byte), so
 adding a solution and listing a vicinity are array operations: 10 KB at FourRooms
 15x15, 50 MB at FourRooms 101x101 (400 MB as one byte a pair).
+
+The same memory read as a graph of cells (an edge u -> v where a state on u is in the vicinity
+of v; a cell x cell bit matrix beside it, 12.5 MB at 101x101) gives the fewest vicinity steps the
+agent's own experience knows from one cell to every other, by breadth-first search.
 """
 
 from __future__ import annotations
@@ -20,11 +24,37 @@ class VicinityMemory:
         self.world = world
         self.n_poses = world.n_poses
         self.bits = np.zeros((world.n_cells, (world.n_poses + 7) // 8), dtype=np.uint8)
+        self.links = np.zeros((world.n_cells, (world.n_cells + 7) // 8), dtype=np.uint8)
+        self._searched: dict[int, np.ndarray] = {}  # breadth-first searches since the last add, bounded
 
     def add(self, cells, poses) -> None:
         """Pose ``poses[i]`` joins the vicinity of cell ``cells[i]``."""
         cells, poses = np.asarray(cells, dtype=np.int64), np.asarray(poses, dtype=np.int64)
         np.bitwise_or.at(self.bits, (cells, poses >> 3), (1 << (poses & 7)).astype(np.uint8))
+        self._link(poses // N_DIRS, cells)
+
+    def _link(self, from_cells: np.ndarray, to_cells: np.ndarray) -> None:
+        np.bitwise_or.at(self.links, (from_cells, to_cells >> 3), (1 << (to_cells & 7)).astype(np.uint8))
+        self._searched.clear()
+
+    def steps_from(self, cell: int) -> np.ndarray:
+        """For every cell, the fewest vicinity steps (a state in the vicinity of the next cell) by which
+        the memory leads from ``cell`` to it: 0 for ``cell`` itself, -1 where it does not lead."""
+        if cell in self._searched:
+            return self._searched[cell]
+        n = self.world.n_cells
+        steps = np.full(n, -1, dtype=np.int32)
+        steps[cell] = 0
+        frontier, depth = np.array([cell]), 0
+        while len(frontier):
+            depth += 1
+            reached = np.unpackbits(np.bitwise_or.reduce(self.links[frontier], axis=0), count=n, bitorder="little")
+            frontier = np.flatnonzero(reached.astype(bool) & (steps < 0))
+            steps[frontier] = depth
+        if len(self._searched) >= 64:  # at 101x101 a search is 40 KB: keep the cache small
+            self._searched.clear()
+        self._searched[cell] = steps
+        return steps
 
     def candidates(self, cell: int) -> np.ndarray:
         """Pose ids in the vicinity of a cell, ascending."""
@@ -65,3 +95,7 @@ class VicinityMemory:
         if bits.shape != self.bits.shape:
             raise ValueError("vicinity memory of another world")
         self.bits[...] = bits
+        self.links[...] = 0
+        for cell in range(self.world.n_cells):  # row by row: never the whole pose matrix unpacked
+            sources = np.unique(self.candidates(cell) // N_DIRS)
+            self._link(sources, np.full(len(sources), cell))
