@@ -7,10 +7,11 @@ the same 1000 test draws, one option switched on after another.
 The ladder: the thesis's decisions (no shortcut, stack cells allowed, a stuck greedy run ends the
 episode, the best candidate by Q), then + ``agent.shortcut=test``, + ``agent.exclude_stack`` (RCVL
 only), + ``agent.retry_stuck``, + ``agent.step_tiebreak=test`` (RCVL only) at each of ``--margins``
-(default: the configured margin). ``--draws-offset K`` tests on the draws of test seed ``seed + K``
-instead of the run's own: held-out draws on which to choose a margin before reporting on the
-run's own test. Prints, per run and rung, test success, steps / optimal, subgoals per episode and
-the failure shares, then the mean over runs per rung. Nothing on disk changes.
+(default: the configured margin), + ``agent.memory_search=test`` (RCVL only), + ``agent.retry_loops``.
+``--draws-offset K`` tests on the draws of test seed ``seed + K`` instead of the run's own: held-out
+draws on which to choose a margin before reporting on the run's own test. Prints, per run and rung,
+test success, steps / optimal, subgoals per episode and the failure shares, then the mean over runs
+per rung. Nothing on disk changes.
 """
 
 from __future__ import annotations
@@ -25,18 +26,31 @@ from subgoal.experiments.config import apply
 from subgoal.experiments.trainer import Trainer
 
 LADDER = [
-    ("thesis", {"shortcut": "never", "exclude_stack": False, "retry_stuck": False, "step_tiebreak": "never"}),
+    (
+        "thesis",
+        {
+            "shortcut": "never",
+            "exclude_stack": False,
+            "retry_stuck": False,
+            "step_tiebreak": "never",
+            "memory_search": "never",
+            "retry_loops": False,
+        },
+    ),
     ("+shortcut", {"shortcut": "test"}),
     ("+exclude_stack", {"exclude_stack": True}),
     ("+retry_stuck", {"retry_stuck": True}),
 ]
 
 
+AFTER_TIEBREAK = [("+memory_search", {"memory_search": "test"}), ("+retry_loops", {"retry_loops": True})]
+
+
 def ladder(margins: list[float] | None) -> list[tuple[str, dict]]:
     if not margins:
-        return [*LADDER, ("+step_tiebreak", {"step_tiebreak": "test"})]
+        return [*LADDER, ("+step_tiebreak", {"step_tiebreak": "test"}), *AFTER_TIEBREAK]
     tiebreaks = [(f"+step_tiebreak {m:g}", {"step_tiebreak": "test", "step_tiebreak_margin": m}) for m in margins]
-    return LADDER + tiebreaks
+    return LADDER + tiebreaks + AFTER_TIEBREAK
 
 
 COLUMNS = ["success_rate", "steps_over_optimal", "subgoals_per_episode", "fail_proposals", "fail_stuck", "fail_timeout"]

@@ -8,7 +8,7 @@ import pytest
 
 from subgoal.algorithms.rcvl import RCVL, PreliminaryConfig, RCVLConfig, value_estimated_targets
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord, HighChain
-from subgoal.hierarchy.low_run import LowLevel
+from subgoal.hierarchy.low_run import LowLevel, LowRun
 from subgoal.hierarchy.reachability import ReachabilityIndex
 from subgoal.hierarchy.relabel import mc_tuples
 from subgoal.hierarchy.vicinity import VicinityMemory
@@ -290,6 +290,29 @@ def test_a_stuck_test_run_fails_or_goes_round_its_target(retry):
         assert rec.success and rec.proposals == 1 and rec.solution[0] == rec.solution[1] == start
     else:
         assert not rec.success and rec.failure == "stuck" and rec.proposals == 0
+
+
+@pytest.mark.parametrize("retry", [False, True], ids=["thesis", "retry_loops"])
+def test_a_greedy_episode_back_where_it_was_breaks_the_loop_at_the_run_that_fell_short(retry):
+    algo, world = make_rcvl(retry_loops=retry)
+    start, ahead, detour, goal = (world.pose_id(x, y, 0) for x, y in ((3, 0), (4, 0), (4, 1), (9, 0)))
+    legs = {  # (from, target) -> where the run ends; towards the goal the low level walks back and forth
+        (start, goal): ahead,
+        (ahead, goal): start,
+        (ahead, detour): detour,
+        (detour, goal): goal,
+    }
+    algo.low_level.run = lambda s, t, *_: LowRun([s, legs[s, t]], [FORWARD], legs[s, t] in (t, detour))
+    runner = algo.runner
+    runner.one_run_away = lambda state, target, ctx: (state, runner._cell(target)) not in ctx.avoid
+    algo.proposer.propose = lambda state, target, ctx: (detour, int(algo.learners.high.grid_ids([detour])[0]))
+    rec = runner.run(start, goal, eps=0.0, train=False, test_rng=np.random.default_rng(0))
+    if retry:  # back at the start: (ahead -> goal) marked; back ahead: (start -> goal) marked; then the detour
+        assert rec.success and rec.proposals == 1
+        assert rec.solution == [start, ahead, start, ahead, detour, goal]
+    else:  # round and round until the step limit
+        assert not rec.success and rec.failure == "timeout" and rec.proposals == 0
+        assert rec.solution[:5] == [start, ahead, start, ahead, start] and rec.steps == world.max_steps
 
 
 def test_preliminary_acquisition_round_and_flat_shapes():

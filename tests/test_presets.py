@@ -95,6 +95,7 @@ HIERARCHY_THESIS = {
     "agent.low_learning": True,  # T §5.2.2: the low level learns throughout
     "agent.shortcut": "never",  # T Alg. 4 l. 9: the decision targets the stack's top
     "agent.retry_stuck": False,  # T silent; OC a stuck greedy run fails the test episode
+    "agent.retry_loops": False,  # T silent; OC a greedy run back onto a visited state is not noticed
 }
 HIERARCHY_ORIGINAL = {
     **HIERARCHY_THESIS,

@@ -14,7 +14,9 @@ One episode, top to bottom (line numbers of Algorithm 4):
         else:
             low run from s towards target (H_l budget)                      (19-29)
             [retry_stuck, test: a run that went nowhere marks its target
-                unreachable from s and drops it if it is a subgoal]         (ours)
+                unreachable from s and drops it if it is a subgoal;
+             retry_loops, test: so does a run after which state and stack
+                are as they were once before]                               (ours)
             solution.append(s); is_reachable gets the run's pairs           (30)
             pop every stack entry the run's end achieves                    (25-26)
             stack empty: success; world time-out: fail                      (31-33)
@@ -45,6 +47,9 @@ class _Episode:
     chain_steps: list[int] = field(default_factory=list)
     log: LowLog = field(default_factory=LowLog)
     penalties: list[tuple[int, int, int]] = field(default_factory=list)
+    # retry_loops: each greedy run's (start, target, achieved), and after how many runs each (state, stack) was
+    greedy_runs: list[tuple[int, int, bool]] = field(default_factory=list)
+    seen: dict[tuple[int, tuple[int, ...]], int] = field(default_factory=dict)
     proposals: int = 0
     failure: str = SUCCESS
 
@@ -70,11 +75,13 @@ class _Episode:
 
 class GoalStackRunner(EpisodeRunner):
     """Algorithm 4's episodes: proposals pushed onto a goal stack, low runs popping it. Of ``cfg`` it
-    reads H_h (and its test budget), the subgoal match and the goal-stack options (shortcut, retry_stuck)."""
+    reads H_h (and its test budget), the subgoal match and the goal-stack options (shortcut, retry_stuck,
+    retry_loops)."""
 
     def run(self, start: int, goal: int, eps: float, train: bool, record_frames=False, test_rng=None) -> EpisodeRecord:
         ctx = EpisodeContext(train=train, stack=[goal], test_rng=test_rng)  # l. 7
         ep = _Episode(start, ctx, [(start, [])] if record_frames else None, [start], [start], [0])  # l. 6
+        ep.seen[(start, (goal,))] = 0
         shortcut = acts_now(self.cfg.shortcut, train)
         budget = self.cfg.proposal_budget(train)
         while True:
@@ -132,6 +139,8 @@ class GoalStackRunner(EpisodeRunner):
             ep.failure = STUCK
         while stack and self._reached(end, stack[-1], final=len(stack) == 1):  # l. 25-26
             stack.pop()
+        if self.cfg.retry_loops and not ctx.train:
+            self._break_loop(ep, (s, target, run.achieved), end)
         if ep.frames is not None:
             ep.frames += [(p, list(stack)) for p in step_frames]
         ep.state = end
@@ -141,6 +150,19 @@ class GoalStackRunner(EpisodeRunner):
             ep.failure = TIMEOUT
             return False
         return True
+
+    def _break_loop(self, ep: _Episode, run: tuple[int, int, bool], end: int) -> None:
+        """A greedy episode back in a state and stack it has been in would go round the same loop until
+        its budget is spent: the loop's latest run that fell short of its target (or else its last
+        run) is marked unreachable from where it began."""
+        ep.greedy_runs.append(run)
+        now = (end, tuple(ep.ctx.stack))
+        if now in ep.seen:
+            loop = ep.greedy_runs[ep.seen[now] :]
+            start, target, _ = next((r for r in reversed(loop) if not r[2]), loop[-1])
+            ep.ctx.avoid.add((start, self._cell(target)))
+            ep.ctx.refused = True
+        ep.seen[now] = len(ep.greedy_runs)
 
     def _reached(self, pose: int, entry: int, final: bool) -> bool:
         """Whether ``pose`` reaches a stack entry: the goal exactly, a subgoal as ``subgoal_match`` says."""

@@ -79,6 +79,10 @@ class HierarchyConfig:
             marks its target unreachable from there (a subgoal is dropped, the goal gets a subgoal
             in front of it; an actor proposer perturbs its next proposal) instead of failing the
             episode. Proposals stay bounded by H_h and steps by the world's limit. Off: the thesis.
+        retry_loops: Ours, test only, goal stack only: a greedy run after which the state and the
+            goal stack are as they once were before in the episode marks its target unreachable from
+            its start, as ``retry_stuck`` does. A greedy episode is deterministic: it would otherwise
+            go round the same loop until the proposals or the steps are spent. Off: the thesis.
     """
 
     low: DDQNConfig = field(default_factory=DDQNConfig)
@@ -98,6 +102,7 @@ class HierarchyConfig:
     goal_mode: GoalMode = "pose"
     shortcut: DecisionMode = option("never", test_time=True, legacy="never", paper="never")
     retry_stuck: bool = option(False, test_time=True, legacy=False, paper=False)
+    retry_loops: bool = option(False, test_time=True, legacy=False, paper=False)
 
     def validate(self) -> None:
         self.low.validate("low.")

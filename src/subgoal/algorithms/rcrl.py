@@ -62,8 +62,10 @@ class RCRLConfig(HierarchyConfig):
             raise ValueError(f"max_resample must be >= 0, got {self.max_resample}")
         if self.goal_mode != "pose":
             raise ValueError("RCRL proposes 3-D starting states: goal_mode must be 'pose'")
-        if self.shortcut != "never" or self.retry_stuck:
-            raise ValueError("RCRL keeps a list of starting states, not a stack: shortcut and retry_stuck do not apply")
+        if self.shortcut != "never" or self.retry_stuck or self.retry_loops:
+            raise ValueError(
+                "RCRL keeps a list of starting states, not a stack: shortcut, retry_stuck and retry_loops do not apply"
+            )
 
 
 class StartListRunner(EpisodeRunner):
