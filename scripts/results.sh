@@ -63,6 +63,13 @@ OUT=docs/results.md
       echo "protocol.test_episodes=200\` (BraidMaze-21x21-s0: H_h 62, step limit 489). Three more 10k levers on seed 0"
       echo "(\`--set protocol.update_process=false\`, three to four processes on the two cores): \`-stepcost0.1\` and"
       echo "\`-stepcost0.25\` (\`agent.high_step_cost\`), \`-highgrid\` (\`agent.high.encoding=grid\`)."
+      echo "Added in session 13 (2026-12-17, AMD EPYC, two to four processes on the two cores beside a study trial):"
+      echo "more 1500-episode looks at BraidMaze-21x21-s0 like the first, \`--set protocol.update_process=false\`;"
+      echo "\`-s1-1500ep\` is seed 1; \`-capN\` is \`--set agent.high_max_tuples=N\`, \`-exp0.9\` adds \`--set"
+      echo "agent.high.expectile=0.9\`, \`-msalways\` \`--set agent.memory_search=always\` (the memory search in training"
+      echo "too; its test uses it), \`-lowgrid\` \`--set agent.low.encoding=grid\`. Their tests ran with the decisions of"
+      echo "their own configs, which predate the size rule's memory search and loop breaking (the probes below test"
+      echo "them again with those)."
     fi
     if [ "$group" = acceptance ]; then
       echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"
@@ -93,13 +100,14 @@ OUT=docs/results.md
       fi
     done
   done
-  echo "## Probes of the FourRooms-31x31 checkpoints (#14)"
+  echo "## Probes of the long-horizon checkpoints (#14)"
   echo
-  echo "Benchmarks run on the \`scale\` study's three 25k RCVL checkpoints (and one at 11.4k), as they printed"
-  echo "them (\`results/runs/long-horizons/probes/\`; each file's first line is its command, commit and load):"
+  echo "Benchmarks run on the \`scale\` study's three 25k FourRooms-31x31 RCVL checkpoints (and one at 11.4k) and on"
+  echo "the BraidMaze-21x21-s0 runs above, as they printed them (\`results/runs/long-horizons/probes/\`; each file's"
+  echo "first line is its command, commit and load):"
   echo "where the steps beyond the optimum come from (\`path_excess.py\`, with \`--decisions\` each vicinity decision"
   echo "split into what the candidates on offer allow and what the pick adds), the test-time proposal budget"
-  echo "(\`proposal_budget.py\`) and the step tiebreak's margin on held-out draws (\`test_time_options.py\`)."
+  echo "(\`proposal_budget.py\`), the step tiebreak's margin on held-out draws and the decisions the size rule adds (\`test_time_options.py\`)."
   for f in results/runs/long-horizons/probes/*.txt; do
     echo
     echo "\`$(basename "$f")\`:"
