@@ -11,11 +11,13 @@ the scale k = max(1, D / 28), and its defaults become
                                                              need about twice H_h at test
     protocol.max_episode_steps  = ceil(120 k) where it exceeds the world's own 4 (width + height)
     agent.memory_search         = test                       RCVL, greedy episodes only: the
-    agent.retry_loops           = true                       critic cannot rank a far target's
-                                                             candidates, and a greedy episode
-                                                             can go round a loop until its
-                                                             budget is spent (docs/fidelity.md
-                                                             rows 44-45)
+    agent.step_tiebreak_margin  = 4                          critic cannot rank a far target's
+    agent.retry_loops           = true                       candidates (the memory's closest
+                                                             ones go by the low level's step
+                                                             estimates instead), and a greedy
+                                                             episode can go round a loop until
+                                                             its budget is spent
+                                                             (docs/fidelity.md rows 44-45)
 
 Worlds no longer than FourRooms-15x15 keep every default (k = 1). ``--preset thesis`` and
 ``--preset original`` are never sized: they are the thesis's and the original's values on any
@@ -37,9 +39,12 @@ REFERENCE_STEP_LIMIT = 120  # FourRooms-15x15's 4 * (15 + 15)
 # session 9, 0.974 with H_h = 33 proposals, 0.998 with 66; then, held out, the scale study's three
 # seeds, 0.976-0.981 with 33, 0.999-1.000 with 66 (results/runs/long-horizons/probes)
 TEST_BUDGET_FACTOR = 2
-# Measured on a braided 21x21 maze and FourRooms-31x31 (docs/fidelity.md rows 44-45); test time only,
-# so a run trained before the rule had them trains exactly as one trained after
-LONG_WORLD_DECISIONS = {"rcvl": {"agent.memory_search": "test", "agent.retry_loops": True}}
+# Measured on a braided 21x21 maze and FourRooms-31x31 (docs/fidelity.md rows 44-45), the margin chosen
+# on held-out test draws; test time only, so a run trained before the rule had them trains exactly as
+# one trained after
+LONG_WORLD_DECISIONS = {
+    "rcvl": {"agent.memory_search": "test", "agent.step_tiebreak_margin": 4.0, "agent.retry_loops": True}
+}
 UNSIZED_PRESETS = ("thesis", "original")
 
 
