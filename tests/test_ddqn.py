@@ -80,6 +80,12 @@ def test_her_future_goals_stay_in_the_future():
     out = future_relabel(next_goal, np.zeros(50, bool), HERConfig(relabels=4), rng)
     assert np.all(out["goal"] >= out["index"])
     assert len(out["index"]) == 200
+    near = future_relabel(next_goal, np.zeros(50, bool), HERConfig(relabels=4, window=3), rng)
+    ahead = near["goal"] - near["index"]  # goal ids are the transitions' indices here
+    assert ahead.min() == 0 and ahead.max() == 2 and len(near["index"]) == 200  # the next three, its own included
+    assert np.all(near["goal"] < 50)
+    with pytest.raises(ValueError, match="her.window"):
+        HERConfig(window=-1).validate()
 
 
 def _set_output(net, bias):

@@ -68,6 +68,7 @@ HER_THESIS = {
     # T Alg. 4 l. 22-27: a transition that reaches its goal ends the sub-task (done = achieved);
     # OC kept a relabelled success's old flag, a bug (docs/fidelity.md row 8)
     "her.terminal_on_success": True,
+    "her.window": 0,  # T §3.2 any future state of the episode; OC the same
 }
 HER_ORIGINAL = {**HER_THESIS, "her.terminal_on_success": False}  # OC §2.0 HER
 

@@ -20,17 +20,24 @@ class HERConfig:
         terminal_on_success: Mark a relabelled transition that reaches its new
             goal as terminal. The original code kept the old flag (a bug: the
             success then bootstraps); see docs/fidelity.md.
+        window: Ours: draw the new goal among the next ``window`` transitions only
+            (0: anywhere later in the trajectory, the thesis and the original). A
+            low level that walks a few steps a run learns mostly from goals far
+            beyond its reach otherwise.
     """
 
     relabels: int = 1
     include_self: bool = True
     terminal_on_success: bool = True
+    window: int = 0
 
     def validate(self) -> None:
         if not 0 <= self.relabels <= MAX_RELABELS:
             raise ValueError(
                 f"her.relabels must be from 0 to {MAX_RELABELS} (each copies every transition), got {self.relabels}"
             )
+        if self.window < 0:
+            raise ValueError(f"her.window must be >= 0 (0: the whole trajectory), got {self.window}")
 
 
 def future_relabel(
@@ -58,7 +65,8 @@ def future_relabel(
     index, lo = index[keep], lo[keep]
     if len(index) == 0:
         return None
-    future = lo + (rng.random(len(index)) * (T - lo)).astype(np.int64)
+    end = np.full(len(index), T) if cfg.window == 0 else np.minimum(T, lo + cfg.window)
+    future = lo + (rng.random(len(index)) * (end - lo)).astype(np.int64)
     goal = next_goal[future]
     achieved = next_goal[index] == goal
     reward = achieved.astype(np.float32) - 1.0
