@@ -18,6 +18,9 @@ the scale k = max(1, D / 28), and its defaults become
                                                              episode can go round a loop until
                                                              its budget is spent
                                                              (docs/fidelity.md rows 44-45)
+    agent.her.window            = 16                         RCVL: the low level's hindsight goals
+                                                             among the next 16 transitions (4 H_l),
+                                                             within reach of its runs (row 46)
 
 Worlds no longer than FourRooms-15x15 keep every default (k = 1). ``--preset thesis`` and
 ``--preset original`` are never sized: they are the thesis's and the original's values on any
@@ -39,11 +42,13 @@ REFERENCE_STEP_LIMIT = 120  # FourRooms-15x15's 4 * (15 + 15)
 # session 9, 0.974 with H_h = 33 proposals, 0.998 with 66; then, held out, the scale study's three
 # seeds, 0.976-0.981 with 33, 0.999-1.000 with 66 (results/runs/long-horizons/probes)
 TEST_BUDGET_FACTOR = 2
-# Measured on a braided 21x21 maze and FourRooms-31x31 (docs/fidelity.md rows 44-45), the margin chosen
-# on held-out test draws; test time only, so a run trained before the rule had them trains exactly as
-# one trained after
-LONG_WORLD_DECISIONS = {
-    "rcvl": {"agent.memory_search": "test", "agent.step_tiebreak_margin": 4.0, "agent.retry_loops": True}
+# Measured on a braided 21x21 maze and FourRooms-31x31 (docs/fidelity.md rows 44-46), the margin chosen
+# on held-out test draws. The decisions act at test time only; the window changes training.
+LONG_WORLD_RCVL = {
+    "agent.memory_search": "test",
+    "agent.step_tiebreak_margin": 4.0,
+    "agent.retry_loops": True,
+    "agent.her.window": 16,
 }
 UNSIZED_PRESETS = ("thesis", "original")
 
@@ -59,7 +64,7 @@ def sized_defaults(layout: Layout, algo: str, hierarchical: bool) -> dict[str, A
     k = scale(layout)
     if k == 1.0:
         return {}
-    sized: dict[str, Any] = dict(LONG_WORLD_DECISIONS.get(algo, {}))
+    sized: dict[str, Any] = dict(LONG_WORLD_RCVL) if algo == "rcvl" else {}
     if hierarchical:
         sized["agent.high_horizon"] = math.ceil(REFERENCE_HIGH_HORIZON * k)
         sized["agent.test_budget_factor"] = TEST_BUDGET_FACTOR
