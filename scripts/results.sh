@@ -69,7 +69,16 @@ OUT=docs/results.md
       echo "agent.high.expectile=0.9\`, \`-msalways\` \`--set agent.memory_search=always\` (the memory search in training"
       echo "too; its test uses it), \`-lowgrid\` \`--set agent.low.encoding=grid\`. Their tests ran with the decisions of"
       echo "their own configs, which predate the size rule's memory search and loop breaking (the probes below test"
-      echo "them again with those)."
+      echo "them again with those). \`-herwinN\` is \`--set agent.her.window=N\` (seed 0; \`-s1-1500ep-herwin16\`"
+      echo "seed 1), trained after the size rule's decisions came in: their tests use them. \`test-long-world-decisions.json\`"
+      echo "beside a run's test is \`subgoal eval RUN --episodes 200 --set agent.memory_search=test --set"
+      echo "agent.step_tiebreak_margin=4 --set agent.retry_loops=true --out ...\`, the rule's decisions on the run's own"
+      echo "draws (for \`-1500ep\`, on the checkpoint of the same configuration trained again, whose metrics equal the"
+      echo "archived ones row for row but for the wall-clock). \`rcvl-Maze-11x11-s0-s0-1000ep\` is the perfect maze,"
+      echo "\`--episodes 1000 --set protocol.test_episodes=200 --set protocol.update_process=false\`, trained under the"
+      echo "rule's decisions of ed6b204 (margin 1, no window). \`rcvl-FourRooms-31x31-s0-3000ep-herwin0\` and \`-herwin16\`"
+      echo "are \`--episodes 3000 --set protocol.update_process=false --set agent.her.window=0 / 16\` under the rule's"
+      echo "decisions of 86f9304."
     fi
     if [ "$group" = acceptance ]; then
       echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"
@@ -89,6 +98,12 @@ OUT=docs/results.md
       echo "The same runs tested after 25,000 episodes (\`test-ep25000.json\`):"
       echo
       $S report "$RUNS"/* --test-file test-ep25000.json | sed '1,2d'
+      echo
+    fi
+    if ls "$RUNS"/*/test-long-world-decisions.json >/dev/null 2>&1; then
+      echo "Tested with the size rule's RCVL decisions (\`test-long-world-decisions.json\`):"
+      echo
+      $S report $(ls -d "$RUNS"/*/ | while read -r d; do [ -f "$d/test-long-world-decisions.json" ] && echo "$d"; done) --test-file test-long-world-decisions.json | sed '1,2d'
       echo
     fi
     for at in 6000 10000; do

@@ -25,12 +25,14 @@ def test_lrgp_learns_empty_5x5(tmp_path):
 # floating-point differences between machines, not for a worse agent: 0.08 below the measured
 # success, about 0.1 above the measured steps / optimal.
 RCVL_LEARNS = [
-    # FourRooms 9x9 ("10x10"), measured 2026-12-16 (session 7): success 0.93, steps / optimal 1.241
+    # FourRooms 9x9 ("10x10"), measured 2026-12-16 (session 7): success 0.93, steps / optimal 1.241;
+    # 2026-12-17 (session 13, the same at the session's first commit): 0.92, 1.218
     ("FourRooms-10x10", 700, 0.85, 1.35),
-    # a generated world, 74 cells, longest shortest path 30, H_h 17 and RCVL's long-world decisions at
-    # test (memory search, step tiebreak margin 4, loop breaking) by the size rule; measured 2026-12-17
-    # (session 13): 1.000, 1.207 (without those decisions, session 12: 0.88, 1.595)
-    ("BraidMaze-11x11-s0", 1000, 0.92, 1.31),
+    # a generated world, 74 cells, longest shortest path 30, H_h 17 and RCVL's long-world keys by the size
+    # rule (memory search, step tiebreak margin 4 and loop breaking at test, a hindsight window of 16);
+    # measured 2026-12-17 (session 13): 1.000, 1.127 (without the window 1.000, 1.207; without any of
+    # them, session 12: 0.88, 1.595)
+    ("BraidMaze-11x11-s0", 1000, 0.92, 1.23),
 ]
 
 
