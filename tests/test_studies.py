@@ -294,6 +294,9 @@ def test_status_names_each_trials_state_and_the_episodes_left_without_running_an
     assert status()[2].split()[0] == "interrupted"
     assert sorted(p.name for p in out.rglob("*")) == listing  # nothing written, no lock left behind
     assert main(["study", str(path), "--out", str(out), "--status", "--only", "rcvl-*"]) == 2
+    saved = out / "trials" / "ddqn-her-Empty-5x5-q.lr=0.0003-s0" / "config.yaml"
+    saved.write_text(saved.read_text().replace("window: 0", "window: 4"))  # as if trained under another default
+    assert status()[1].endswith(f"{finished:.3f}; ran another configuration than today's: agent.her.window: 4 -> 0")
 
 
 def test_a_longer_run_tested_at_the_horizon_is_adopted_as_the_trial_it_contains(tmp_path, capsys):

@@ -103,7 +103,7 @@ class RCVLConfig(HierarchyConfig):
     """
 
     high: SACConfig = field(default_factory=lambda: SACConfig(policy_every=5))
-    subgoal_match: SubgoalMatch = option("cell", paper="pose")
+    subgoal_match: SubgoalMatch = option("cell", legacy="pose", paper="pose")
     shortcut: DecisionMode = option("test", test_time=True, legacy="never", paper="never")
     retry_stuck: bool = option(True, test_time=True, legacy=False, paper=False)
 

@@ -251,6 +251,8 @@ def _study_status(study, out: Path, only: list[str] | None) -> int:
             detail = f"{s['episodes']} episodes"
         else:
             detail = f"evaluated to episode {s['episode']} of {s['episodes']}"
+        if s.get("differs"):
+            detail += f"; ran another configuration than today's: {', '.join(s['differs'])}"
         print(f"  {s['state']:<12} {s['name']}  {detail}")
     counts = Counter(s["state"] for s in states)
     left = sum(s["episodes"] - s["episode"] for s in states if s["state"] != "finished")

@@ -28,17 +28,37 @@ def trial_dir(study_dir: Path, trial: Trial) -> Path:
     return Path(study_dir) / "trials" / trial.name
 
 
+def agent_differences(run_dir: Path, config) -> list[str]:
+    """The agent keys whose value in a run's config.yaml (a key it lacks: the value it ran with) is not
+    the trial's configuration as resolved today, as ``key: ran -> today``."""
+    from subgoal.experiments.config import to_dict
+    from subgoal.experiments.setup import load_run_config
+
+    def flat(node, prefix="agent."):
+        for key, value in node.items():
+            yield from flat(value, f"{prefix}{key}.") if isinstance(value, dict) else [(prefix + key, value)]
+
+    ran, today = dict(flat(to_dict(load_run_config(run_dir).agent))), dict(flat(to_dict(config.agent)))
+    return [
+        f"{k}: {ran.get(k)} -> {today.get(k)}" for k in sorted(ran.keys() | today.keys()) if ran.get(k) != today.get(k)
+    ]
+
+
 def trial_state(study_dir: Path, trial: Trial) -> dict:
     """Where a trial stands, read from its directory without writing there: ``finished`` (its test),
     ``running`` (a live process holds its lock), ``interrupted`` (a run without its test: the next
     study run resumes it), ``failed`` (its error.txt) or ``not started``; ``episode`` is the last
-    evaluated episode, ``episodes`` the trial's length."""
+    evaluated episode, ``episodes`` the trial's length; ``differs``, for a trial with a directory, the
+    agent keys it ran with that today's resolution of the study would set otherwise."""
     from subgoal.experiments.files import read_json, read_metric_rows
     from subgoal.experiments.rundir import is_held, is_run_dir
 
     path = trial_dir(study_dir, trial)
-    episodes = trial.config().protocol.episodes
+    config = trial.config()
+    episodes = config.protocol.episodes
     state = {"name": trial.name, "episodes": episodes, "episode": 0}
+    if is_run_dir(path):
+        state["differs"] = agent_differences(path, config)
     if (path / "test.json").is_file():
         test = read_json(path / "test.json")
         adopted = (path / "adopted.json").is_file()
