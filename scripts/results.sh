@@ -78,7 +78,10 @@ OUT=docs/results.md
       echo "\`--episodes 1000 --set protocol.test_episodes=200 --set protocol.update_process=false\`, trained under the"
       echo "rule's decisions of ed6b204 (margin 1, no window). \`rcvl-FourRooms-31x31-s0-3000ep-herwin0\` and \`-herwin16\`"
       echo "are \`--episodes 3000 --set protocol.update_process=false --set agent.her.window=0 / 16\` under the rule's"
-      echo "decisions of 86f9304."
+      echo "decisions of 86f9304. \`rcvl-BraidMaze-21x21-s0-s0-25k\` is the \`scale\` study's trial of that name, trained"
+      echo "under the size rule of e390e6c (no window, none of the rule's RCVL decisions) from a frozen worktree, nice 10,"
+      echo "beside one to six other processes, over two sessions (resumed from its checkpoint at episode 18,300): its wall-clock is"
+      echo "not a speed figure. It is archived here, not in the study, because today's rule trains it otherwise."
     fi
     if [ "$group" = acceptance ]; then
       echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"
