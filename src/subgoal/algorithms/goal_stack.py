@@ -131,8 +131,7 @@ class GoalStackRunner(EpisodeRunner):
             ep.chain.append(end)
             ep.chain_steps.append(ep.log.steps)
         elif not ctx.train and self.cfg.retry_stuck:
-            ctx.avoid.add((s, self._cell(target)))
-            ctx.refused = True
+            ctx.mark_unreachable(s, self._cell(target))
             if len(stack) > 1:
                 stack.pop()
         elif not ctx.train:
@@ -160,8 +159,7 @@ class GoalStackRunner(EpisodeRunner):
         if now in ep.seen:
             loop = ep.greedy_runs[ep.seen[now] :]
             start, target, _ = next((r for r in reversed(loop) if not r[2]), loop[-1])
-            ep.ctx.avoid.add((start, self._cell(target)))
-            ep.ctx.refused = True
+            ep.ctx.mark_unreachable(start, self._cell(target))
         ep.seen[now] = len(ep.greedy_runs)
 
     def _reached(self, pose: int, entry: int, final: bool) -> bool:

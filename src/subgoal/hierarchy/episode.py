@@ -49,7 +49,8 @@ class EpisodeContext:
         train: A training episode (sampled proposals, exploration) or a greedy one.
         stack: The goal stack, deepest entry last (empty for runners without one).
         test_rng: At test, the evaluation's own random stream (LRGP's noisy re-proposals).
-        avoid: (state, cell) pairs a greedy run from that state failed to move towards (``retry_stuck``).
+        avoid: (state, cell) pairs a greedy run from that state failed to move towards (``retry_stuck``,
+            ``retry_loops``).
         refused: The last proposal was refused: perturb the next one (test only).
     """
 
@@ -58,3 +59,8 @@ class EpisodeContext:
     test_rng: np.random.Generator | None = None
     avoid: set[tuple[int, int]] = field(default_factory=set)
     refused: bool = False
+
+    def mark_unreachable(self, state: int, cell: int) -> None:
+        """A greedy run from ``state`` failed towards ``cell``: aim there from it no more, propose afresh."""
+        self.avoid.add((state, cell))
+        self.refused = True
