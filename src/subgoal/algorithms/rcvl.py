@@ -88,8 +88,8 @@ class RCVLConfig(HierarchyConfig):
             candidates the vicinity memory itself leads to from the state in the fewest vicinity steps
             (a breadth-first search over which cells the agent's runs reached from which:
             ``VicinityMemory.steps_from``; all of them where it leads to none). In a maze the critic
-            cannot rank a far target's candidates: one in two moved the backward chain away from the
-            state (docs/results.md, long horizons). ``"never"`` (Algorithm 6), ``"test"`` or ``"always"``.
+            cannot rank a far target's candidates: 43% of its picks moved the backward chain away from
+            the state (docs/fidelity.md row 44). ``"never"`` (Algorithm 6), ``"test"`` or ``"always"``.
         value_estimation: §4.5.4's variant: a tuple's target is Q(s, a, g) where the critic
             rates the detour above V(s, g), else the Monte-Carlo return.
         preliminary: Algorithm 7.

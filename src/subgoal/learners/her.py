@@ -65,7 +65,7 @@ def future_relabel(
     index, lo = index[keep], lo[keep]
     if len(index) == 0:
         return None
-    end = np.full(len(index), T) if cfg.window == 0 else np.minimum(T, lo + cfg.window)
+    end = T if cfg.window == 0 else np.minimum(T, lo + cfg.window)
     future = lo + (rng.random(len(index)) * (end - lo)).astype(np.int64)
     goal = next_goal[future]
     achieved = next_goal[index] == goal
