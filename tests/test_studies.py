@@ -297,6 +297,9 @@ def test_status_names_each_trials_state_and_the_episodes_left_without_running_an
     saved = out / "trials" / "ddqn-her-Empty-5x5-q.lr=0.0003-s0" / "config.yaml"
     saved.write_text(saved.read_text().replace("window: 0", "window: 4"))  # as if trained under another default
     assert status()[1].endswith(f"{finished:.3f}; ran another configuration than today's: agent.her.window: 4 -> 0")
+    report = study_report(out)  # and the report's row says so
+    assert "| ddqn-her-Empty-5x5-q.lr=0.0003 * | 1 (0) |" in report
+    assert "\n- ddqn-her-Empty-5x5-q.lr=0.0003, seed 0: agent.her.window: 4 -> 0\n" in report
 
 
 def test_a_longer_run_tested_at_the_horizon_is_adopted_as_the_trial_it_contains(tmp_path, capsys):

@@ -19,7 +19,7 @@ import numpy as np
 from subgoal.errors import UsageError
 from subgoal.experiments.claims import METRICS
 from subgoal.experiments.config import load_yaml
-from subgoal.experiments.executors import trial_dir
+from subgoal.experiments.executors import agent_differences, trial_dir
 from subgoal.experiments.files import read_json
 from subgoal.experiments.plots import panel_figure, read_metrics
 from subgoal.experiments.report import sample_efficiency
@@ -161,6 +161,7 @@ def study_report(study_dir: Path) -> str:
         t.name: METRICS["vicinity_size"][1](runs[t.name], r, None) for rows in by_condition.values() for t, r in rows
     }
     vicinity = any(np.isfinite(v) for v in final_vicinity.values())
+    differing = _configuration_differences(study_dir, by_condition)
     lines += [
         "| condition | seeds | test success | success IQM | steps / optimal | mean steps (successes) | optimal "
         "| subgoals | eval ≥ 0.9 at | ≥ 0.95 from | eval ≥ 0.9 at (env steps) | ≥ 0.95 from (env steps) "
@@ -178,7 +179,8 @@ def study_report(study_dir: Path) -> str:
         reach_steps, stay_steps = np.array(steps).T
         values = {name: [f(r) for r in rs] for name, f in metrics_of.items()}
         lines.append(
-            f"| {condition} | {len(rs)} ({', '.join(str(t.seed) for t, _ in rows)}) "
+            f"| {condition}{' *' if any(c == condition for c, _ in differing) else ''} "
+            f"| {len(rs)} ({', '.join(str(t.seed) for t, _ in rows)}) "
             f"| {_fmt(est['success'].get(condition), values=values['success'])} "
             f"| {_fmt(est['success'].get(condition), 'iqm', values=values['success'])} "
             f"| {_fmt(est['steps_over_optimal'].get(condition), values=values['steps_over_optimal'])} "
@@ -191,6 +193,16 @@ def study_report(study_dir: Path) -> str:
             + (f"| {_mean_of_finite([final_vicinity[t.name] for t, _ in rows])} " if vicinity else "")
             + f"| {thesis.get(condition, '–')} |"
         )
+    if differing:
+        lines += [
+            "",
+            "\\* Ran another configuration than the study file resolves to today (the trial's config.yaml against "
+            "today's defaults and size rule, as `key: ran -> today`); the row reports what ran:",
+        ]
+        lines += [
+            f"- {condition}, seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}: {', '.join(diffs)}"
+            for (condition, diffs), seeds in differing.items()
+        ]
     by_world: dict[str, list[str]] = defaultdict(list)
     for condition, rows in by_condition.items():
         by_world[rows[0][0].env].append(condition)
@@ -298,6 +310,18 @@ def _claims_section(study_dir: Path, study: Study, by_condition, runs) -> list[s
         short = [_grid_point(study, c) for c in (claim.a, claim.b)]
         lines.append(f"| {claim.says} | {short[0]} | {short[1]} | " + " | ".join(verdict_cells(claim, result)) + " |")
     return lines
+
+
+def _configuration_differences(study_dir: Path, by_condition: dict) -> dict[tuple[str, tuple], list[int]]:
+    """The seeds of each condition's finished trials that ran agent settings other than today's
+    resolution of the study, grouped by (condition, their differences)."""
+    groups: dict[tuple[str, tuple], list[int]] = defaultdict(list)
+    for condition, rows in sorted(by_condition.items()):
+        for trial, _ in rows:
+            diffs = agent_differences(trial_dir(study_dir, trial), trial.config())
+            if diffs:
+                groups[(condition, tuple(diffs))].append(trial.seed)
+    return dict(groups)
 
 
 def _mean_of_finite(values: list[float]) -> str:
