@@ -7,7 +7,8 @@ the same 1000 test draws, one option switched on after another.
 The ladder: the thesis's decisions (no shortcut, stack cells allowed, a stuck greedy run ends the
 episode, the best candidate by Q), then + ``agent.shortcut=test``, + ``agent.exclude_stack`` (RCVL
 only), + ``agent.retry_stuck``, + ``agent.step_tiebreak=test`` (RCVL only) at each of ``--margins``
-(default: the configured margin), + ``agent.memory_search=test`` (RCVL only), + ``agent.retry_loops``.
+(default: the configured margin), + ``agent.memory_search=test`` (RCVL only), + ``agent.retry_loops``,
++ ``agent.low_break_loops``.
 ``--draws-offset K`` tests on the draws of test seed ``seed + K`` instead of the run's own: held-out
 draws on which to choose a margin before reporting on the run's own test. Prints, per run and rung,
 test success, steps / optimal, subgoals per episode and the failure shares, then the mean over runs
@@ -35,6 +36,7 @@ LADDER = [
             "step_tiebreak": "never",
             "memory_search": "never",
             "retry_loops": False,
+            "low_break_loops": False,
         },
     ),
     ("+shortcut", {"shortcut": "test"}),
@@ -43,7 +45,11 @@ LADDER = [
 ]
 
 
-AFTER_TIEBREAK = [("+memory_search", {"memory_search": "test"}), ("+retry_loops", {"retry_loops": True})]
+AFTER_TIEBREAK = [
+    ("+memory_search", {"memory_search": "test"}),
+    ("+retry_loops", {"retry_loops": True}),
+    ("+low_break_loops", {"low_break_loops": True}),
+]
 
 
 def ladder(margins: list[float] | None) -> list[tuple[str, dict]]:

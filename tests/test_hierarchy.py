@@ -14,7 +14,7 @@ from subgoal.hierarchy.relabel import mc_tuples
 from subgoal.hierarchy.vicinity import VicinityMemory
 from subgoal.learners.schedules import EpsilonConfig
 from subgoal.worlds import Oracle, World, resolve_layout
-from subgoal.worlds.core import FORWARD, N_DIRS, TURN_LEFT
+from subgoal.worlds.core import FORWARD, N_DIRS, TURN_LEFT, TURN_RIGHT
 
 
 def test_mc_worked_example_gives_the_seven_tuples():
@@ -235,6 +235,40 @@ def test_memory_search_keeps_the_candidates_the_memory_leads_to_in_fewest_steps(
     assert algo.proposer.propose(far, target, ctx)[0] == cands[0]
 
 
+class Preferences:
+    """A scripted low policy with a fixed order of preference, forward first."""
+
+    order = (FORWARD, TURN_LEFT, TURN_RIGHT)
+
+    def act(self, pose, goal, exclude=frozenset()):
+        return next((a for a in self.order if a not in exclude), self.order[0])
+
+
+def test_a_greedy_run_that_breaks_loops_leaves_the_wall_its_greedy_action_runs_into():
+    world = World(resolve_layout("Empty-15x15"))
+    start = next(p for p in range(world.n_poses) if world.next_pose[p, FORWARD] == p)  # facing a wall
+    low, far = LowLevel(world, Preferences(), 4, "forward"), world.pose_id(7, 7, 0)
+    stuck = low.run(start, far, 120)
+    assert stuck.actions == [FORWARD] * 4 and set(stuck.poses) == {start}  # the same bump until the budget
+    run = low.run(start, far, 120, break_loops=True)
+    assert run.actions[:3] == [FORWARD, TURN_LEFT, FORWARD]  # back on its pose: the next best action
+    assert run.poses[-1] // N_DIRS != start // N_DIRS
+    assert low.run(start, far, 120, epsilon=0.0, rng=np.random.default_rng(0)).actions == stuck.actions
+
+
+def test_the_low_learner_acts_on_the_best_action_outside_those_excluded():
+    from subgoal.learners.ddqn import DDQNConfig, GoalDDQN
+
+    world = World(resolve_layout("Empty-5x5"))
+    learner = GoalDDQN(world, DDQNConfig(hidden=(16,)), np.random.default_rng(0))
+    pose, goal = 3, 40
+    order = list(np.argsort(-learner.q_values([pose], [goal])[0]))
+    assert learner.act(pose, goal) == order[0]
+    assert learner.act(pose, goal, {order[0]}) == order[1]
+    assert learner.act(pose, goal, {order[0], order[1]}) == order[2]
+    assert learner.act(pose, goal, set(order)) == order[0]  # nothing left untried: the greedy action
+
+
 def test_expected_steps_reads_the_low_value_as_steps():
     algo, world = make_rcvl()
     for gamma, d in ((1.0, np.array([1.0, 2.0, 7.0])), (0.9, np.array([1.0, 3.0, 12.0]))):
@@ -302,7 +336,7 @@ def test_a_greedy_episode_back_where_it_was_breaks_the_loop_at_the_run_that_fell
         (ahead, detour): detour,
         (detour, goal): goal,
     }
-    algo.low_level.run = lambda s, t, *_: LowRun([s, legs[s, t]], [FORWARD], legs[s, t] in (t, detour))
+    algo.low_level.run = lambda s, t, *_, **__: LowRun([s, legs[s, t]], [FORWARD], legs[s, t] in (t, detour))
     runner = algo.runner
     runner.one_run_away = lambda state, target, ctx: (state, runner._cell(target)) not in ctx.avoid
     algo.proposer.propose = lambda state, target, ctx: (detour, int(algo.learners.high.grid_ids([detour])[0]))

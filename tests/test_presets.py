@@ -97,6 +97,7 @@ HIERARCHY_THESIS = {
     "agent.shortcut": "never",  # T Alg. 4 l. 9: the decision targets the stack's top
     "agent.retry_stuck": False,  # T silent; OC a stuck greedy run fails the test episode
     "agent.retry_loops": False,  # T silent; OC a greedy run back onto a visited state is not noticed
+    "agent.low_break_loops": False,  # T Alg. 4 l. 20: the greedy action, wherever the run has been before
 }
 HIERARCHY_ORIGINAL = {
     **HIERARCHY_THESIS,

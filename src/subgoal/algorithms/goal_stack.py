@@ -121,6 +121,7 @@ class GoalStackRunner(EpisodeRunner):
             self.rng if ctx.train else None,
             self._cell(target) if by_cell else None,
             step_frames,
+            break_loops=self.cfg.low_break_loops and not ctx.train,
         )
         ep.log.add(run, target)
         if ctx.train:

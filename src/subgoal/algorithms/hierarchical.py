@@ -83,6 +83,8 @@ class HierarchyConfig:
             goal stack are as they once were before in the episode marks its target unreachable from
             its start, as ``retry_stuck`` does. A greedy episode is deterministic: it would otherwise
             go round the same loop until the proposals or the steps are spent. Off: the thesis.
+        low_break_loops: Ours, test only: a greedy low run back on a pose it has stood on takes the
+            best action it has not yet taken from there in this run (``LowLevel``). Off: the thesis.
     """
 
     low: DDQNConfig = field(default_factory=DDQNConfig)
@@ -103,6 +105,7 @@ class HierarchyConfig:
     shortcut: DecisionMode = option("never", test_time=True, legacy="never", paper="never")
     retry_stuck: bool = option(False, test_time=True, legacy=False, paper=False)
     retry_loops: bool = option(False, test_time=True, legacy=False, paper=False)
+    low_break_loops: bool = option(False, test_time=True, legacy=False, paper=False)
 
     def validate(self) -> None:
         self.low.validate("low.")

@@ -137,7 +137,14 @@ class StartListRunner(EpisodeRunner):
                 css, cgs = starts[1], starts[0]  # l. 14: the agent is moved to css
                 moved_to(css)
                 continue
-            run = self.low.run(css, cgs, world.max_steps - log.steps, eps if train else 0.0, rng if train else None)
+            run = self.low.run(
+                css,
+                cgs,
+                world.max_steps - log.steps,
+                eps if train else 0.0,
+                rng if train else None,
+                break_loops=self.cfg.low_break_loops and not train,
+            )
             # l. 16-29
             before = log.steps
             log.add(run, cgs)

@@ -76,12 +76,15 @@ class LowLevel:
         rng: np.random.Generator | None = None,
         target_cell: int | None = None,
         record: list | None = None,
+        break_loops: bool = False,
     ) -> LowRun:
         """Walk epsilon-greedily (``rng`` given) or greedily from ``start`` towards goal id ``target``.
 
         The run ends when the target is reached, the budget or the episode's ``steps_left`` are
         spent. With ``target_cell`` any pose on that cell arrives. ``record``, if given, receives
-        the pose after every step."""
+        the pose after every step. With ``break_loops`` (a greedy run), back on a pose it has stood
+        on, the run takes the best action it has not yet taken from there: a deterministic run
+        would go round the same loop, or into the same wall, until its budget is spent."""
         horizon = self.horizon
         forward_only = self.unit == "forward"
         max_actions = min(2 * horizon if forward_only else horizon, steps_left)
@@ -89,11 +92,16 @@ class LowLevel:
         poses, actions = [start], []
         pose, forwards, achieved = start, 0, False
         nxt, act = self.world.next_pose, self.learner.act
+        taken: dict[int, set[int]] | None = {} if break_loops else None
         while len(actions) < max_actions and forwards < horizon:
             if rng is not None and rng.random() < epsilon:
                 action = int(rng.integers(N_ACTIONS))
-            else:
+            elif taken is None:
                 action = act(pose, target)
+            else:
+                tried = taken.setdefault(pose, set())
+                action = act(pose, target, tried)
+                tried.add(action)
             pose = int(nxt[pose, action])
             actions.append(action)
             poses.append(pose)

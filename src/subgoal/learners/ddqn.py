@@ -211,9 +211,14 @@ class GoalDDQN:
         h = np.concatenate([self._pose_np[poses], self._goal_np[goals]], axis=-1)
         return numpy_forward(self._numpy_layers, h)
 
-    def act(self, pose: int, goal: int) -> int:
-        """Greedy action for one (pose, goal), without torch overhead; the hierarchies call this every step."""
-        return int(np.argmax(self._numpy_q(pose, goal)))
+    def act(self, pose: int, goal: int, exclude: set[int] | frozenset[int] = frozenset()) -> int:
+        """Greedy action for one (pose, goal), without torch overhead; the hierarchies call this every step.
+        With ``exclude``, the best action outside it (the plain greedy one if it holds them all)."""
+        q = self._numpy_q(pose, goal)
+        if exclude and len(exclude) < q.shape[-1]:
+            q = q.copy()
+            q[list(exclude)] = -np.inf
+        return int(np.argmax(q))
 
     def expected_steps(self, poses, goals) -> np.ndarray:
         """The greedy value read as the steps to reach each goal id from each pose.
