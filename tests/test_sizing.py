@@ -40,7 +40,7 @@ def test_worlds_up_to_the_thesis_size_keep_every_default():
     assert cfg.agent.high_horizon == 15 and cfg.protocol.max_episode_steps is None
     assert cfg.agent.test_budget_factor == 1
     assert cfg.agent.memory_search == "never" and not cfg.agent.retry_loops
-    assert cfg.agent.step_tiebreak_margin == 1.0 and cfg.agent.her.window == 0
+    assert cfg.agent.step_tiebreak_margin == 1.0 and cfg.agent.her.window == 0 and not cfg.agent.low_break_loops
 
 
 def test_larger_worlds_get_horizons_and_step_limits_from_their_longest_path():
@@ -48,7 +48,7 @@ def test_larger_worlds_get_horizons_and_step_limits_from_their_longest_path():
     assert cfg.agent.high_horizon == 33 and cfg.protocol.max_episode_steps == 258
     assert cfg.agent.test_budget_factor == 2 and cfg.agent.proposal_budget(train=False) == 66
     assert cfg.agent.memory_search == "test" and cfg.agent.retry_loops  # RCVL's long-world decisions
-    assert cfg.agent.step_tiebreak_margin == 4.0 and cfg.agent.her.window == 16
+    assert cfg.agent.step_tiebreak_margin == 4.0 and cfg.agent.her.window == 16 and cfg.agent.low_break_loops
     lrgp = resolve_config("lrgp", env="FourRooms-31x31")
     assert lrgp.agent.high_horizon == 33 and not lrgp.agent.retry_loops  # measured for RCVL only
     assert lrgp.agent.her.window == 0
