@@ -201,11 +201,12 @@ OUT=docs/results.md
   echo "## The decision options at test time, on trained checkpoints"
   echo
   echo "The same trained agents tested again on the same 1000 draws with other decision options"
-  echo "(\`subgoal eval RUN --set agent.KEY=VALUE --out RUN/FILE\`; docs/fidelity.md rows 35-38, 44-45)."
+  echo "(\`subgoal eval RUN --set agent.KEY=VALUE --out RUN/FILE\`; docs/fidelity.md rows 35-38, 44-45, 47)."
   for spec in "main-comparison/trials/lrgp-*:test-shortcut-retry.json:LRGP (3-D goals, trained as the thesis), tested with \`agent.shortcut=test\` and \`agent.retry_stuck=true\`" \
               "rcvl-improved/trials/rcvl-*:test-thesis-decisions.json:RCVL trained with today's defaults, tested with the thesis's decisions (\`agent.shortcut=never\`, \`agent.exclude_stack=false\`, \`agent.retry_stuck=false\`)" \
               "rcvl-improved/trials/rcvl-*:test-step-tiebreak.json:RCVL trained with today's defaults, tested with today's decisions, \`agent.step_tiebreak=test\` (margin 1.0, chosen on held-out draws) included: the trials ran before the option existed and their test.json is without it" \
-              "scale/trials/rcvl-FourRooms-31x31-*:test-long-world-decisions.json:RCVL FourRooms-31x31, the \`scale\` study's three trials (25k; trained under the size rule of ab9dc48, without the hindsight window today's rule trains with (\`agent.her.window: 16\`, since 3edbe73)), tested with the rule's RCVL decisions since d927f7b: \`agent.memory_search=test\`, \`agent.step_tiebreak_margin=4\` (chosen on held-out draws), \`agent.retry_loops=true\`"; do
+              "scale/trials/rcvl-FourRooms-31x31-*:test-long-world-decisions.json:RCVL FourRooms-31x31, the \`scale\` study's three trials (25k; trained under the size rule of ab9dc48, without the hindsight window today's rule trains with (\`agent.her.window: 16\`, since 3edbe73)), tested with the rule's RCVL decisions since d927f7b: \`agent.memory_search=test\`, \`agent.step_tiebreak_margin=4\` (chosen on held-out draws), \`agent.retry_loops=true\`" \
+              "scale/trials/rcvl-BraidMaze-21x21-*:test-low-break-loops.json:RCVL BraidMaze-21x21, the \`scale\` study's maze trials (25k, trained under the size rule of 3edbe73, today's training), tested with today's rule: their own decisions and \`agent.low_break_loops=true\` (since d9803bd)"; do
     pattern=${spec%%:*}; rest=${spec#*:}; file=${rest%%:*}; text=${rest#*:}
     if ls results/runs/studies/$pattern/$file >/dev/null 2>&1; then
       echo
