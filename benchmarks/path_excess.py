@@ -1,7 +1,7 @@
 """Where a trained hierarchy's extra steps come from: the high level's waypoints or the low level's runs.
 
     python benchmarks/path_excess.py RUN_DIR [RUN_DIR ...] [--episodes 1000] [--draws-offset K] [--decisions]
-        [--decide KEY=VALUE ...] [--low-estimates]
+        [--decide KEY=VALUE ...] [--low-estimates] [--parts-from OTHER_RUN]
 
 For each run's newest checkpoint, the greedy test on the run's own test draws (or those of test
 seed ``seed + K``), episode by episode. For every successful episode: the optimum (the shortest
@@ -27,6 +27,10 @@ it) rather than outside (the high level's values rated it a run worse).
 ``--low-estimates`` instead compares the low level's step estimates (``expected_steps``, which the
 step tiebreak adds up) with the true distance on 3,000 random pose pairs, by distance.
 
+``--parts-from OTHER_RUN`` also tests each run with one part of OTHER_RUN's checkpoint in place of its
+own, part by part: the low level's DDQN, the high level's SAC, the proposer's memory (RCVL's vicinities).
+Of two checkpoints of one run, it tells which part makes the later one's paths longer or shorter.
+
 ``--decide candidate_q=mean`` (any agent key) makes the trained agents decide by another rule; for
 a key that also shapes training, such as ``candidate_q``, that probes the values learned, and is
 not a run trained with it.
@@ -44,15 +48,27 @@ from subgoal.experiments.config import apply, parse_set
 from subgoal.experiments.evaluation import TEST_STREAM
 from subgoal.experiments.trainer import Trainer
 
+PARTS = ("low", "high", "memory")
 
-def load(run: Path, decide: dict) -> Trainer:
+
+def load(run: Path, decide: dict, part_of: tuple[str, Path] | None = None) -> Trainer:
+    """A run's checkpoint deciding by ``decide``; with ``part_of = (part, other)``, that part of the
+    agent (the low DDQN, the high SAC or the proposer's memory) taken from the other run's checkpoint."""
     trainer = Trainer.load(run, quiet=True)
     apply(trainer.algo.cfg, decide, "agent.")  # the proposer reads the same config object
+    if part_of:
+        part, other = part_of
+        donor = Trainer.load(other, quiet=True).algo
+        into = {"low": trainer.algo.learners.low, "high": trainer.algo.learners.high, "memory": trainer.algo.proposer}
+        source = {"low": donor.learners.low, "high": donor.learners.high, "memory": donor.proposer}
+        into[part].load_state_dict(source[part].state_dict())
     return trainer
 
 
-def excess(run: Path, episodes: int, draws_offset: int, decide: dict) -> dict[str, float]:
-    trainer = load(run, decide)
+def excess(
+    run: Path, episodes: int, draws_offset: int, decide: dict, part_of: tuple[str, Path] | None = None
+) -> dict[str, float]:
+    trainer = load(run, decide, part_of)
     world, oracle, algo = trainer.world, trainer.oracle, trainer.algo
     rng = np.random.default_rng([trainer.cfg.seed + draws_offset, TEST_STREAM])
     starts, goals = world.sample_start_goal(rng, episodes)
@@ -160,6 +176,9 @@ def main() -> None:
     parser.add_argument("--decisions", action="store_true", help="split every vicinity decision instead (RCVL)")
     parser.add_argument("--decide", action="append", default=[], metavar="KEY=VALUE", help="an agent key to decide by")
     parser.add_argument("--low-estimates", action="store_true", help="the low level's step estimates by distance")
+    parser.add_argument(
+        "--parts-from", type=Path, metavar="RUN_DIR", help="also test each run with each part of this one"
+    )
     args = parser.parse_args()
     decide = parse_set(args.decide)
     if args.low_estimates:
@@ -172,6 +191,11 @@ def main() -> None:
         row = (decisions if args.decisions else excess)(run, args.episodes, args.draws_offset, decide)
         rows.append(row)
         print(f"{run}: " + ", ".join(f"{k} {v:.3f}" for k, v in row.items()), flush=True)
+        for part in PARTS if args.parts_from else ():
+            swapped = excess(run, args.episodes, args.draws_offset, decide, (part, args.parts_from))
+            print(
+                f"{run} with the {part} of {args.parts_from}: " + ", ".join(f"{k} {v:.3f}" for k, v in swapped.items())
+            )
     if len(rows) > 1:
         print(f"mean of {len(rows)} runs: " + ", ".join(f"{k} {np.mean([r[k] for r in rows]):.3f}" for k in rows[0]))
     draws = f"test seed = seed + {args.draws_offset}" if args.draws_offset else "the runs' own test draws"

@@ -82,6 +82,14 @@ OUT=docs/results.md
       echo "under the size rule of e390e6c (no window, none of the rule's RCVL decisions) from a frozen worktree, nice 10,"
       echo "beside one to six other processes, over two sessions (resumed from its checkpoint at episode 18,300): its wall-clock is"
       echo "not a speed figure. It is archived here, not in the study, because today's rule trains it otherwise."
+      echo "Added in session 14 (2026-12-17, AMD EPYC, beside one or two study trials and each other), from a frozen"
+      echo "worktree at 44da16b (the rule of 3edbe73, without \`agent.low_break_loops\`): \`rcvl-BraidMaze-21x21-s1-s0-5000ep\`"
+      echo "is \`--episodes 5000 --set protocol.update_process=false --set protocol.test_episodes=500\`, the \`scale\` trial"
+      echo "s1-s0's first 5000 episodes (its evaluations equal the trial's row for row); \`-lowupd10\` and \`-lowupd3\` add"
+      echo "\`--set agent.low.updates_per_episode=10 / 3\`, \`-relabel2\` \`--set agent.her.relabels=2\`;"
+      echo "\`rcvl-BraidMaze-21x21-s1-s0-15000ep-gamma0.98\` is \`--episodes 15000 --set protocol.test_at=[10000] --set"
+      echo "agent.low.gamma=0.98\` with the same protocol. Their \`test-low-break-loops.json\` is \`subgoal eval RUN --episodes"
+      echo "500 --set agent.low_break_loops=true\`, their own 500 draws."
     fi
     if [ "$group" = acceptance ]; then
       echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"
@@ -103,12 +111,16 @@ OUT=docs/results.md
       $S report "$RUNS"/* --test-file test-ep25000.json | sed '1,2d'
       echo
     fi
-    if ls "$RUNS"/*/test-long-world-decisions.json >/dev/null 2>&1; then
-      echo "Tested with the size rule's RCVL decisions (\`test-long-world-decisions.json\`):"
-      echo
-      $S report $(ls -d "$RUNS"/*/ | while read -r d; do [ -f "$d/test-long-world-decisions.json" ] && echo "$d"; done) --test-file test-long-world-decisions.json | sed '1,2d'
-      echo
-    fi
+    for spec in "test-long-world-decisions.json:Tested with the size rule's RCVL decisions of d927f7b" \
+                "test-low-break-loops.json:Tested with their own decisions and \`agent.low_break_loops=true\` (in the size rule since d9803bd)"; do
+      file=${spec%%:*}; text=${spec#*:}
+      if ls "$RUNS"/*/$file >/dev/null 2>&1; then
+        echo "$text (\`$file\`):"
+        echo
+        $S report $(ls -d "$RUNS"/*/ | while read -r d; do [ -f "$d/$file" ] && echo "$d"; done) --test-file $file | sed '1,2d'
+        echo
+      fi
+    done
     for at in 6000 10000; do
       if ls "$RUNS"/*/test-ep$at.json >/dev/null 2>&1; then
         echo "Tested after $at episodes (\`test-ep$at.json\`):"
