@@ -363,6 +363,7 @@ def test_three_seeds_are_shown_as_their_range_not_as_an_interval():
     assert _cell(three, np.random.default_rng(0)) == "0.476 (3 seeds: 0.344–0.622)"
     est = interval_estimates({"a": np.array(three)})["a"]
     assert _fmt(est, values=three) == "0.476 (3 seeds: 0.344–0.622)"
+    assert _fmt(interval_estimates({"a": np.array([0.5])})["a"], values=[0.5]) == "0.500"  # one seed: no range
     five = [0.96, 0.97, 0.98, 0.99, 1.0]
     assert "[" in _cell(five, np.random.default_rng(0)) and "seeds" not in _cell(five, np.random.default_rng(0))
 

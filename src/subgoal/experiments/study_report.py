@@ -97,7 +97,7 @@ def _fmt(est: dict | None, key: str = "mean", digits: int = 3, values=None) -> s
     if est is None or math.isnan(est[key]):
         return "–"
     if values is not None and len(values) < MIN_SEEDS_FOR_INTERVAL:
-        if key != "mean":
+        if key != "mean" or len(values) == 1:  # one seed: its figure, as report._cell gives it
             return f"{est[key]:.{digits}f}"
         return f"{est[key]:.{digits}f} ({len(values)} seeds: {min(values):.{digits}f}–{max(values):.{digits}f})"
     lo, hi = est[f"{key}_ci"]
