@@ -88,7 +88,7 @@ OUT=docs/results.md
       echo "s1-s0's first 5000 episodes (its evaluations equal the trial's row for row); \`-lowupd10\` and \`-lowupd3\` add"
       echo "\`--set agent.low.updates_per_episode=10 / 3\`, \`-relabel2\` \`--set agent.her.relabels=2\`;"
       echo "\`rcvl-BraidMaze-21x21-s1-s0-15000ep-gamma0.98\` is \`--episodes 15000 --set protocol.test_at=[10000] --set"
-      echo "agent.low.gamma=0.98\` with the same protocol. Their \`test-low-break-loops.json\` is \`subgoal eval RUN --episodes"
+      echo "agent.low.gamma=0.98\` with the same protocol, \`rcvl-BraidMaze-21x21-s0-s0-10000ep-gamma0.98\` the same on BraidMaze-21x21-s0 for 10k episodes. Their \`test-low-break-loops.json\` is \`subgoal eval RUN --episodes"
       echo "500 --set agent.low_break_loops=true\`, their own 500 draws."
     fi
     if [ "$group" = acceptance ]; then
