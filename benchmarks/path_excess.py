@@ -51,24 +51,26 @@ from subgoal.experiments.trainer import Trainer
 PARTS = ("low", "high", "memory")
 
 
-def load(run: Path, decide: dict, part_of: tuple[str, Path] | None = None) -> Trainer:
-    """A run's checkpoint deciding by ``decide``; with ``part_of = (part, other)``, that part of the
-    agent (the low DDQN, the high SAC or the proposer's memory) taken from the other run's checkpoint."""
+def agent_part(algo, part: str):
+    """One part of a trained hierarchy: the low DDQN, the high SAC or the proposer (its memory)."""
+    return {"low": algo.learners.low, "high": algo.learners.high, "memory": algo.proposer}[part]
+
+
+def load(run: Path, decide: dict, swap: tuple[str, object] | None = None) -> Trainer:
+    """A run's checkpoint deciding by ``decide``; with ``swap = (part, donor)``, that part taken from the
+    donor agent (another checkpoint's, loaded once by the caller)."""
     trainer = Trainer.load(run, quiet=True)
     apply(trainer.algo.cfg, decide, "agent.")  # the proposer reads the same config object
-    if part_of:
-        part, other = part_of
-        donor = Trainer.load(other, quiet=True).algo
-        into = {"low": trainer.algo.learners.low, "high": trainer.algo.learners.high, "memory": trainer.algo.proposer}
-        source = {"low": donor.learners.low, "high": donor.learners.high, "memory": donor.proposer}
-        into[part].load_state_dict(source[part].state_dict())
+    if swap:
+        part, donor = swap
+        agent_part(trainer.algo, part).load_state_dict(agent_part(donor, part).state_dict())
     return trainer
 
 
 def excess(
-    run: Path, episodes: int, draws_offset: int, decide: dict, part_of: tuple[str, Path] | None = None
+    run: Path, episodes: int, draws_offset: int, decide: dict, swap: tuple[str, object] | None = None
 ) -> dict[str, float]:
-    trainer = load(run, decide, part_of)
+    trainer = load(run, decide, swap)
     world, oracle, algo = trainer.world, trainer.oracle, trainer.algo
     rng = np.random.default_rng([trainer.cfg.seed + draws_offset, TEST_STREAM])
     starts, goals = world.sample_start_goal(rng, episodes)
@@ -186,13 +188,14 @@ def main() -> None:
             low_estimates(run)
         return
     tic = time.perf_counter()
+    donor = Trainer.load(args.parts_from, quiet=True).algo if args.parts_from else None
     rows = []
     for run in args.runs:
         row = (decisions if args.decisions else excess)(run, args.episodes, args.draws_offset, decide)
         rows.append(row)
         print(f"{run}: " + ", ".join(f"{k} {v:.3f}" for k, v in row.items()), flush=True)
-        for part in PARTS if args.parts_from else ():
-            swapped = excess(run, args.episodes, args.draws_offset, decide, (part, args.parts_from))
+        for part in PARTS if donor else ():
+            swapped = excess(run, args.episodes, args.draws_offset, decide, (part, donor))
             print(
                 f"{run} with the {part} of {args.parts_from}: " + ", ".join(f"{k} {v:.3f}" for k, v in swapped.items())
             )
