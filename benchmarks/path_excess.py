@@ -25,7 +25,10 @@ within the step tiebreak's margin of the highest Q (the low level's step estimat
 it) rather than outside (the high level's values rated it a run worse).
 
 ``--low-estimates`` instead compares the low level's step estimates (``expected_steps``, which the
-step tiebreak adds up) with the true distance on 3,000 random pose pairs, by distance.
+step tiebreak adds up) with the true distance on 3,000 random pose pairs, by distance; prints the
+greedy value of the pairs 32 or more steps apart (an undiscounted low level does not bound it); and,
+for goals 1 to 8 steps away (up to 3,000 pairs each, from 300 random poses), the share whose greedy
+action lies on a shortest path.
 
 ``--parts-from OTHER_RUN`` also tests each run with one part of OTHER_RUN's checkpoint in place of its
 own, part by part: the low level's DDQN, the high level's SAC, the proposer's memory (RCVL's vicinities).
@@ -47,6 +50,7 @@ import numpy as np
 from subgoal.experiments.config import apply, parse_set
 from subgoal.experiments.evaluation import TEST_STREAM
 from subgoal.experiments.trainer import Trainer
+from subgoal.worlds import N_DIRS
 
 PARTS = ("low", "high", "memory")
 
@@ -153,13 +157,24 @@ def decisions(run: Path, episodes: int, draws_offset: int, decide: dict) -> dict
     }
 
 
-def low_estimates(run: Path, pairs: int = 3000) -> None:
+def goal_distances(trainer: Trainer, starts: np.ndarray) -> np.ndarray:
+    """(len(starts), n_goals): the oracle's steps from each start pose to every goal id."""
+    dist = trainer.oracle.pose_distances(starts)
+    if trainer.world.goal_mode == "pose":
+        return dist
+    return dist.reshape(len(starts), trainer.world.n_cells, N_DIRS).min(axis=2)
+
+
+def low_estimates(run: Path, pairs: int = 3000, starts: int = 300, reach: int = 8) -> None:
+    """The low level's step estimates against the true distance; the value of far goals, whose
+    size an undiscounted low level does not bound; and, for goals within ``reach`` steps, how often
+    its greedy action lies on a shortest path."""
     trainer = Trainer.load(run, quiet=True)
-    world, oracle, low = trainer.world, trainer.oracle, trainer.algo.learners.low
+    world, low = trainer.world, trainer.algo.learners.low
     rng = np.random.default_rng(0)
-    starts, goals = rng.integers(0, world.n_poses, pairs), rng.integers(0, world.n_poses, pairs)
-    true = oracle.pose_distances(starts)[np.arange(pairs), goals]
-    estimate = low.expected_steps(starts, goals)
+    a, b = rng.integers(0, world.n_poses, pairs), rng.integers(0, world.n_goals, pairs)
+    true = goal_distances(trainer, a)[np.arange(pairs), b]
+    estimate = low.expected_steps(a, b)
     for lo, hi in [(1, 4), (4, 8), (8, 12), (12, 20), (20, 40), (40, 80), (80, 200)]:
         m = (true >= lo) & (true < hi)
         if m.sum() > 1:
@@ -168,6 +183,25 @@ def low_estimates(run: Path, pairs: int = 3000) -> None:
                 f"{run}: true {lo}-{hi - 1} steps, {m.sum()} pairs: estimate {estimate[m].mean():.1f} against "
                 f"{true[m].mean():.1f}, mean absolute error {err:.1f}"
             )
+    far = true >= 4 * reach
+    if far.any():
+        value = low.q_values(a[far], b[far]).max(axis=-1)
+        print(
+            f"{run}: {far.sum()} pairs {4 * reach}+ steps apart: "
+            f"greedy value mean {value.mean():.1f}, min {value.min():.1f}"
+        )
+    origin = rng.choice(world.n_poses, min(starts, world.n_poses), replace=False)
+    dist = goal_distances(trainer, origin)
+    for d in range(1, reach + 1):
+        row, goal = np.nonzero(dist == d)
+        if len(row) == 0:
+            continue
+        pick = rng.choice(len(row), min(pairs, len(row)), replace=False)
+        row, goal = row[pick], goal[pick]
+        action = low.q_values(origin[row], goal).argmax(axis=-1)
+        after, where = np.unique(world.next_pose[origin[row], action], return_inverse=True)
+        on_path = goal_distances(trainer, after)[where, goal] == d - 1
+        print(f"{run}: goal {d} steps away, {len(row)} pairs: greedy action on a shortest path {on_path.mean():.3f}")
 
 
 def main() -> None:
