@@ -30,9 +30,9 @@ RCVL_LEARNS = [
     ("FourRooms-10x10", 700, 0.85, 1.35),
     # a generated world, 74 cells, longest shortest path 30, H_h 17 and RCVL's long-world keys by the size
     # rule (memory search, step tiebreak margin 4, loop breaking and low-level loop breaking at test, a
-    # hindsight window of 16); measured 2026-12-17 (session 14): 1.000, 1.044 (without the low-level
-    # loop breaking 1.000, 1.127, without the window 1.000, 1.207; without any of them, session 12: 0.88,
-    # 1.595)
+    # hindsight window of 16, a low-level discount of 0.98); measured 2026-12-17 (session 15): 1.000, 1.045
+    # (undiscounted, session 14: 1.000, 1.044; without the low-level loop breaking 1.000, 1.127, without
+    # the window 1.000, 1.207; without any of them, session 12: 0.88, 1.595)
     ("BraidMaze-11x11-s0", 1000, 0.92, 1.23),
 ]
 

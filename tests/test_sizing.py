@@ -41,6 +41,7 @@ def test_worlds_up_to_the_thesis_size_keep_every_default():
     assert cfg.agent.test_budget_factor == 1
     assert cfg.agent.memory_search == "never" and not cfg.agent.retry_loops
     assert cfg.agent.step_tiebreak_margin == 1.0 and cfg.agent.her.window == 0 and not cfg.agent.low_break_loops
+    assert cfg.agent.low.gamma == 1.0
 
 
 def test_larger_worlds_get_horizons_and_step_limits_from_their_longest_path():
@@ -49,9 +50,10 @@ def test_larger_worlds_get_horizons_and_step_limits_from_their_longest_path():
     assert cfg.agent.test_budget_factor == 2 and cfg.agent.proposal_budget(train=False) == 66
     assert cfg.agent.memory_search == "test" and cfg.agent.retry_loops  # RCVL's long-world decisions
     assert cfg.agent.step_tiebreak_margin == 4.0 and cfg.agent.her.window == 16 and cfg.agent.low_break_loops
+    assert cfg.agent.low.gamma == 0.98 and cfg.agent.high.gamma == 1.0
     lrgp = resolve_config("lrgp", env="FourRooms-31x31")
     assert lrgp.agent.high_horizon == 33 and not lrgp.agent.retry_loops  # measured for RCVL only
-    assert lrgp.agent.her.window == 0
+    assert lrgp.agent.her.window == 0 and lrgp.agent.low.gamma == 1.0
     maze = resolve_config("ddqn-her", env="Maze-21x21-s0")  # 158 moves, above the world's 168 steps
     assert maze.protocol.max_episode_steps == 678 and not hasattr(maze.agent, "high_horizon")
     explicit = resolve_config("rcvl", env="FourRooms-31x31", overrides={"agent": {"high_horizon": 20}})

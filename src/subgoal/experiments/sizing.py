@@ -24,6 +24,11 @@ the scale k = max(1, D / 28), and its defaults become
     agent.low_break_loops       = true                       RCVL, greedy episodes only: a low run
                                                              back on a pose it has stood on takes
                                                              an action not yet taken there (row 47)
+    agent.low.gamma             = 0.98                       RCVL: the low level discounts, which
+                                                             bounds the values of far hindsight
+                                                             goals; undiscounted, they grew to
+                                                             -200 and a maze's low runs missed
+                                                             targets one step away (row 48)
 
 Worlds no longer than FourRooms-15x15 keep every default (k = 1). ``--preset thesis`` and
 ``--preset original`` are never sized: they are the thesis's and the original's values on any
@@ -45,14 +50,15 @@ REFERENCE_STEP_LIMIT = 120  # FourRooms-15x15's 4 * (15 + 15)
 # session 9, 0.974 with H_h = 33 proposals, 0.998 with 66; then, held out, the scale study's three
 # seeds, 0.976-0.981 with 33, 0.999-1.000 with 66 (results/runs/long-horizons/probes)
 TEST_BUDGET_FACTOR = 2
-# Measured on a braided 21x21 maze and FourRooms-31x31 (docs/fidelity.md rows 44-47), the margin chosen
-# on held-out test draws. The decisions act at test time only; the window changes training.
+# Measured on a braided 21x21 maze and FourRooms-31x31 (docs/fidelity.md rows 44-48), the margin chosen
+# on held-out test draws. The decisions act at test time only; the window and the discount change training.
 LONG_WORLD_RCVL = {
     "agent.memory_search": "test",
     "agent.step_tiebreak_margin": 4.0,
     "agent.retry_loops": True,
     "agent.her.window": 16,
     "agent.low_break_loops": True,
+    "agent.low.gamma": 0.98,
 }
 UNSIZED_PRESETS = ("thesis", "original")
 
