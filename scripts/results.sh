@@ -90,6 +90,13 @@ OUT=docs/results.md
       echo "\`rcvl-BraidMaze-21x21-s1-s0-15000ep-gamma0.98\` is \`--episodes 15000 --set protocol.test_at=[10000] --set"
       echo "agent.low.gamma=0.98\` with the same protocol, \`rcvl-BraidMaze-21x21-s0-s0-10000ep-gamma0.98\` the same on BraidMaze-21x21-s0 for 10k episodes. Their \`test-low-break-loops.json\` is \`subgoal eval RUN --episodes"
       echo "500 --set agent.low_break_loops=true\`, their own 500 draws."
+      echo "Added in session 15 (2026-12-17, AMD EPYC, the two probes side by side on the two cores), from a frozen"
+      echo "worktree at d9803bd (the rule with \`agent.low_break_loops\`, before \`agent.low.gamma\` joined it in b769e78):"
+      echo "\`rcvl-FourRooms-31x31-s0-10000ep-gamma0.98\` and \`rcvl-NineRooms-23x23-s0-10000ep-gamma0.98\` are \`--episodes"
+      echo "10000 --set protocol.update_process=false --set protocol.test_episodes=500 --set agent.low.gamma=0.98\`,"
+      echo "what the rule of b769e78 trains. Compare the \`scale\` trial rcvl-NineRooms-23x23-s0 at 10k (γ = 1: 1.000, 1.067)"
+      echo "and FourRooms-31x31's seed-0 trial under the rule of d9803bd at 10k (1.000, 1.107; stopped at 16.3k when"
+      echo "the rule changed, not archived)."
     fi
     if [ "$group" = acceptance ]; then
       echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"
