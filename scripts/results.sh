@@ -96,7 +96,9 @@ OUT=docs/results.md
       echo "10000 --set protocol.update_process=false --set protocol.test_episodes=500 --set agent.low.gamma=0.98\`,"
       echo "what the rule of b769e78 trains. Compare the \`scale\` trial rcvl-NineRooms-23x23-s0 at 10k (γ = 1: 1.000, 1.067)"
       echo "and FourRooms-31x31's seed-0 trial under the rule of d9803bd at 10k (1.000, 1.107; stopped at 16.3k when"
-      echo "the rule changed, not archived)."
+      echo "the rule changed, not archived). A run named \`TRIAL-scale-COMMIT\` is the \`scale\` study's trial of that name as"
+      echo "the rule of COMMIT trained it, moved here unchanged when today's rule trained the trial again"
+      echo "(results/runs/studies/scale/ANNOTATIONS.md says how each ran)."
     fi
     if [ "$group" = acceptance ]; then
       echo "\`rcvl-FourRooms-15x15\` predates \`agent.subgoal_match\` and reached subgoals by exact pose (today:"
