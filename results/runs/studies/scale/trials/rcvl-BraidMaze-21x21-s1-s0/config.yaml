@@ -22,7 +22,7 @@ agent:
     encoding: raw
     lr: 0.0003
     weight_decay: 0.01
-    gamma: 1.0
+    gamma: 0.98
     tau: 0.005
     buffer_size: 500000
     batch_size: 256
@@ -69,6 +69,7 @@ agent:
   shortcut: test
   retry_stuck: true
   retry_loops: true
+  low_break_loops: true
   radius: 1
   symmetric: false
   candidate_q: min
