@@ -26,8 +26,8 @@ the scale k = max(1, D / 28), and its defaults become
                                                              an action not yet taken there (row 47)
     agent.low.gamma             = 0.98                       RCVL: the low level discounts, which
                                                              bounds the values of far hindsight
-                                                             goals; undiscounted, they grew to
-                                                             -200 and a maze's low runs missed
+                                                             goals; undiscounted, they reached
+                                                             -300 and a maze's low runs missed
                                                              targets one step away (row 48)
 
 Worlds no longer than FourRooms-15x15 keep every default (k = 1). ``--preset thesis`` and
