@@ -22,7 +22,7 @@ agent:
     encoding: raw
     lr: 0.0003
     weight_decay: 0.01
-    gamma: 1.0
+    gamma: 0.98
     tau: 0.005
     buffer_size: 500000
     batch_size: 256
