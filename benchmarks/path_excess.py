@@ -50,7 +50,6 @@ import numpy as np
 from subgoal.experiments.config import apply, parse_set
 from subgoal.experiments.evaluation import TEST_STREAM
 from subgoal.experiments.trainer import Trainer
-from subgoal.worlds import N_DIRS
 
 PARTS = ("low", "high", "memory")
 
@@ -157,23 +156,15 @@ def decisions(run: Path, episodes: int, draws_offset: int, decide: dict) -> dict
     }
 
 
-def goal_distances(trainer: Trainer, starts: np.ndarray) -> np.ndarray:
-    """(len(starts), n_goals): the oracle's steps from each start pose to every goal id."""
-    dist = trainer.oracle.pose_distances(starts)
-    if trainer.world.goal_mode == "pose":
-        return dist
-    return dist.reshape(len(starts), trainer.world.n_cells, N_DIRS).min(axis=2)
-
-
 def low_estimates(run: Path, pairs: int = 3000, starts: int = 300, reach: int = 8) -> None:
     """The low level's step estimates against the true distance; the value of far goals, whose
     size an undiscounted low level does not bound; and, for goals within ``reach`` steps, how often
     its greedy action lies on a shortest path."""
     trainer = Trainer.load(run, quiet=True)
-    world, low = trainer.world, trainer.algo.learners.low
+    world, oracle, low = trainer.world, trainer.oracle, trainer.algo.learners.low
     rng = np.random.default_rng(0)
     a, b = rng.integers(0, world.n_poses, pairs), rng.integers(0, world.n_goals, pairs)
-    true = goal_distances(trainer, a)[np.arange(pairs), b]
+    true = oracle.goal_distances(a)[np.arange(pairs), b]
     estimate = low.expected_steps(a, b)
     for lo, hi in [(1, 4), (4, 8), (8, 12), (12, 20), (20, 40), (40, 80), (80, 200)]:
         m = (true >= lo) & (true < hi)
@@ -191,7 +182,7 @@ def low_estimates(run: Path, pairs: int = 3000, starts: int = 300, reach: int = 
             f"greedy value mean {value.mean():.1f}, min {value.min():.1f}"
         )
     origin = rng.choice(world.n_poses, min(starts, world.n_poses), replace=False)
-    dist = goal_distances(trainer, origin)
+    dist = oracle.goal_distances(origin)
     for d in range(1, reach + 1):
         row, goal = np.nonzero(dist == d)
         if len(row) == 0:
@@ -200,7 +191,7 @@ def low_estimates(run: Path, pairs: int = 3000, starts: int = 300, reach: int = 
         row, goal = row[pick], goal[pick]
         action = low.q_values(origin[row], goal).argmax(axis=-1)
         after, where = np.unique(world.next_pose[origin[row], action], return_inverse=True)
-        on_path = goal_distances(trainer, after)[where, goal] == d - 1
+        on_path = oracle.goal_distances(after)[where, goal] == d - 1
         print(f"{run}: goal {d} steps away, {len(row)} pairs: greedy action on a shortest path {on_path.mean():.3f}")
 
 

@@ -67,15 +67,19 @@ class Oracle:
     def cached_bytes(self) -> int:
         return sum(row.nbytes for row in self._rows.values())
 
+    def goal_distances(self, starts) -> np.ndarray:
+        """(len(starts), n_goals) array: steps from each start pose to every goal id (pose or cell,
+        by goal mode)."""
+        dist = self.pose_distances(starts)
+        if self.world.goal_mode == "pose":
+            return dist
+        return dist.reshape(len(dist), self.world.n_cells, N_DIRS).min(axis=2)
+
     def steps(self, starts, goals) -> np.ndarray:
         """Optimal steps from each start pose to its goal id (pose or cell, by goal mode)."""
         starts = np.atleast_1d(np.asarray(starts, dtype=np.int64))
         goals = np.atleast_1d(np.asarray(goals, dtype=np.int64))
-        dist = self.pose_distances(starts)
-        if self.world.goal_mode == "pose":
-            return dist[np.arange(len(starts)), goals]
-        by_cell = dist.reshape(len(starts), self.world.n_cells, N_DIRS).min(axis=2)
-        return by_cell[np.arange(len(starts)), goals]
+        return self.goal_distances(starts)[np.arange(len(starts)), goals]
 
     def summary(self) -> OptimumSummary:
         """Mean optimal episode length under the reset distribution, for both goal modes.
