@@ -47,6 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
+from subgoal.experiments.checkpoint import latest_checkpoint
 from subgoal.experiments.config import apply, parse_set
 from subgoal.experiments.evaluation import TEST_STREAM
 from subgoal.experiments.trainer import Trainer
@@ -208,6 +209,9 @@ def main() -> None:
     )
     args = parser.parse_args()
     decide = parse_set(args.decide)
+    for run in [*args.runs, *([args.parts_from] if args.parts_from else [])]:
+        if latest_checkpoint(run / "checkpoints") is None:  # Trainer.load would test an untrained agent
+            raise SystemExit(f"path_excess: {run} has no checkpoint to test")
     if args.low_estimates:
         for run in args.runs:
             low_estimates(run)

@@ -9,6 +9,7 @@ import pytest
 from subgoal.algorithms.rcvl import RCVL, PreliminaryConfig, RCVLConfig, value_estimated_targets
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord, HighChain
 from subgoal.hierarchy.low_run import LowLevel, LowRun
+from subgoal.hierarchy.memory_paths import MemoryPaths
 from subgoal.hierarchy.reachability import ReachabilityIndex
 from subgoal.hierarchy.relabel import mc_tuples
 from subgoal.hierarchy.vicinity import VicinityMemory
@@ -206,6 +207,58 @@ def test_step_tiebreak_prefers_the_shorter_walk_among_near_best_candidates(mode,
     for train, pick in zip((True, False), picks):
         ctx = EpisodeContext(train, [target], None if train else np.random.default_rng(0))
         assert algo.proposer.propose(state, target, ctx)[0] == cands[pick]
+
+
+def test_memory_paths_add_up_the_cheapest_one_run_legs_of_the_memory():
+    world = World(resolve_layout("Empty-15x15"))
+    cell, pose = world.cell_index, world.pose_id
+    memory = VicinityMemory(world)
+    memory.add(
+        [cell(3, 0), cell(3, 0), cell(6, 0), cell(6, 0)], [pose(0, 0, 0), pose(0, 0, 1), pose(3, 0, 0), pose(0, 0, 2)]
+    )
+    legs = {pose(0, 0, 0): 3.0, pose(0, 0, 1): 5.0, pose(3, 0, 0): 0.2, pose(0, 0, 2): 9.0}
+    calls = []
+
+    def leg_steps(poses, goals):
+        calls.append(len(poses))
+        return np.array([legs[int(p)] + (int(g) % N_DIRS) for p, g in zip(poses, goals)])  # a goal's best pose: dir 0
+
+    paths = MemoryPaths(memory, leg_steps)
+    steps = paths.steps_from(cell(0, 0))
+    # (0,0) -> (3,0): the cheaper of two poses, 3; (3,0) -> (6,0): 0.2 raised to one step; direct 9 is longer
+    assert steps[[cell(0, 0), cell(3, 0), cell(6, 0)]].tolist() == [0.0, 3.0, 4.0]
+    assert np.isinf(steps[cell(14, 14)]) and np.isinf(paths.steps_from(cell(6, 0))[cell(0, 0)])
+    assert calls == [4 * N_DIRS]  # every (pose, goal pose) of the memory in one evaluation, the graph built once
+    memory.add([cell(6, 0)], [pose(0, 0, 3)])
+    legs[pose(0, 0, 3)] = 2.0
+    paths.invalidate()
+    assert paths.steps_from(cell(0, 0))[cell(6, 0)] == 2.0
+
+
+def test_step_estimate_memory_ranks_the_long_leg_by_the_memory_paths():
+    algo, world = make_rcvl(step_tiebreak="always", step_tiebreak_margin=10.0, step_estimate="memory")
+    cell, pose = world.cell_index, world.pose_id
+    target = pose(10, 10, 0)
+    cands = [pose(10, 9, 1), pose(9, 10, 0)]
+    vicinity = algo.proposer.vicinity
+    vicinity.add([cell(10, 10)] * 2, cands)
+    state = pose(0, 0, 0)
+    vicinity.add_solution([state, pose(5, 5, 0), cands[1]], radius=1, symmetric=False)  # the memory leads to cands[1]
+    algo.learners.high.q_values = lambda s, c, g, which: np.zeros(len(c))
+    far = {cands[0]: 12.0, cands[1]: 30.0}  # one long read of the low level's values prefers cands[0]
+
+    def expected_steps(poses, goals):
+        return np.array([far[int(g)] if int(p) == state and int(g) in far else 4.0 for p, g in zip(poses, goals)])
+
+    algo.learners.low.expected_steps = expected_steps
+    ctx = EpisodeContext(True, [target])
+    assert algo.proposer.propose(state, target, ctx)[0] == cands[1]  # 4 + 4 through the memory: 8 < 12
+    algo.cfg.step_estimate = "low"
+    assert algo.proposer.propose(state, target, ctx)[0] == cands[0]
+    algo.cfg.step_estimate = "memory"
+    vicinity.bits[...] = 0  # a memory without the way there: the low level's read for the unknown
+    vicinity.add([cell(10, 10)] * 2, cands)
+    assert algo.proposer.propose(state, target, ctx)[0] == cands[0]
 
 
 @pytest.mark.parametrize("mode, picks", [("never", (0, 0)), ("test", (0, 1)), ("always", (1, 1))])

@@ -116,6 +116,7 @@ RCVL_THESIS = {
     "agent.exclude_stack": False,  # T Alg. 6: every vicinity state is a candidate
     "agent.step_tiebreak": "never",  # T Alg. 6: the argmax of Q
     "agent.step_tiebreak_margin": 1.0,  # inert with step_tiebreak never
+    "agent.step_estimate": "low",  # inert with step_tiebreak never
     "agent.memory_search": "never",  # T Alg. 6: the critic ranks every candidate
     "agent.value_estimation": False,  # T §4.5.4: Monte-Carlo returns are the method, the variant an ablation
     "agent.preliminary.samples": 0,  # T Table A.2

@@ -25,12 +25,14 @@ from subgoal.algorithms.proposers import actor_proposal, off_own_cells
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord
 from subgoal.hierarchy.learners import HierarchyLearners
 from subgoal.hierarchy.low_run import LowLevel, LowLog
+from subgoal.hierarchy.memory_paths import MemoryPaths
 from subgoal.hierarchy.vicinity import VicinityMemory
 from subgoal.learners.ddqn import GoalDDQN
 from subgoal.learners.sac import GoalSAC, SACConfig
 from subgoal.worlds.core import N_DIRS, World
 
 CandidateQ = Literal["min", "q1", "mean"]
+StepEstimate = Literal["low", "memory"]
 
 
 @dataclass
@@ -84,6 +86,11 @@ class RCVLConfig(HierarchyConfig):
             episodes only) or ``"always"``.
         step_tiebreak_margin: How far below the best Q a candidate may be and still compete on
             steps, in the critic's units (runs by default).
+        step_estimate: How the step tiebreak estimates the walk from the state to a candidate, the
+            long leg (the candidate is one run from the target): ``"low"``, the low level's value
+            read as steps; ``"memory"``, ours, the shortest path through the vicinity memory with
+            each of its one-run legs weighted by the low level's value (``MemoryPaths``), which
+            stays accurate where one long read of the value is not (docs/fidelity.md row 49).
         memory_search: Ours, not in the thesis: before the critic ranks them, keep only the
             candidates the vicinity memory itself leads to from the state in the fewest vicinity steps
             (a breadth-first search over which cells the agent's runs reached from which:
@@ -114,6 +121,7 @@ class RCVLConfig(HierarchyConfig):
     exclude_stack: bool = option(True, test_time=True, legacy=False, paper=False)
     step_tiebreak: DecisionMode = option("test", test_time=True, legacy="never", paper="never")
     step_tiebreak_margin: float = option(1.0, test_time=True)
+    step_estimate: StepEstimate = option("low", test_time=True, legacy="low")
     memory_search: DecisionMode = option("never", test_time=True, legacy="never")
     value_estimation: bool = False
     preliminary: PreliminaryConfig = field(default_factory=PreliminaryConfig)
@@ -144,6 +152,8 @@ class VicinityProposer:
     def __init__(self, world: World, high: GoalSAC, low: GoalDDQN, cfg: RCVLConfig):
         self.world, self.high, self.low, self.cfg = world, high, low, cfg
         self.vicinity = VicinityMemory(world)
+        self.memory_paths = MemoryPaths(self.vicinity, lambda poses, goals: self.low.expected_steps(poses, goals))
+        self._paths_key = (-1, -1)
 
     def propose(self, state: int, target: int, ctx: EpisodeContext) -> tuple[int, int]:
         cfg = self.cfg
@@ -164,11 +174,25 @@ class VicinityProposer:
         if acts_now(cfg.step_tiebreak, ctx.train):
             near = candidates[q >= q.max() - cfg.step_tiebreak_margin]
             m = len(near)
-            steps = self.low.expected_steps(np.full(m, state), near) + self.low.expected_steps(near, np.full(m, target))
+            steps = self._steps_to(state, near) + self.low.expected_steps(near, np.full(m, target))
             best = int(near[int(np.argmin(steps))])
         else:
             best = int(candidates[int(np.argmax(q))])  # ties: the lowest pose id
         return best, int(self.high.grid_ids([best])[0])
+
+    def _steps_to(self, state: int, candidates: np.ndarray) -> np.ndarray:
+        """The step tiebreak's estimate of the walk from ``state`` to each candidate."""
+        if self.cfg.step_estimate == "low":
+            return self.low.expected_steps(np.full(len(candidates), state), candidates)
+        key = (self.vicinity.revision, self.low.version)
+        if key != self._paths_key:
+            self.memory_paths.invalidate()
+            self._paths_key = key
+        steps = self.memory_paths.steps_from(state // N_DIRS)[candidates // N_DIRS]
+        unknown = ~np.isfinite(steps)  # the memory does not lead there: the low level's own read
+        if unknown.any():
+            steps[unknown] = self.low.expected_steps(np.full(int(unknown.sum()), state), candidates[unknown])
+        return steps
 
     def _fewest_memory_steps(self, state: int, candidates: np.ndarray) -> np.ndarray:
         steps = self.vicinity.steps_from(state // N_DIRS)[candidates // N_DIRS]

@@ -26,6 +26,7 @@ class VicinityMemory:
         self.bits = np.zeros((world.n_cells, (world.n_poses + 7) // 8), dtype=np.uint8)
         self.links = np.zeros((world.n_cells, (world.n_cells + 7) // 8), dtype=np.uint8)
         self._searched: dict[int, np.ndarray] = {}  # breadth-first searches since the last add, bounded
+        self.revision = 0  # bumped by every add; what is derived from the memory keys on it
 
     def add(self, cells, poses) -> None:
         """Pose ``poses[i]`` joins the vicinity of cell ``cells[i]``."""
@@ -36,6 +37,7 @@ class VicinityMemory:
     def _link(self, from_cells: np.ndarray, to_cells: np.ndarray) -> None:
         np.bitwise_or.at(self.links, (from_cells, to_cells >> 3), (1 << (to_cells & 7)).astype(np.uint8))
         self._searched.clear()
+        self.revision += 1
 
     def steps_from(self, cell: int) -> np.ndarray:
         """For every cell, the fewest vicinity steps (a state in the vicinity of the next cell) by which
