@@ -1,0 +1,18 @@
+name: scale-51
+description: 'Long horizons (issue #14) in FourRooms-51x51: RCVL, LRGP (3-D goals)
+  and DDQN+HER with the defaults sized to the world (H_h 54, the step limit 429),
+  50k episodes with a 1000-episode test at 25k as well (test-ep25000.json), 3 seeds.'
+algos:
+- rcvl
+- lrgp
+- ddqn-her
+algo_set:
+  lrgp:
+    agent.goal_mode: pose
+envs:
+- FourRooms-51x51
+seeds: 3
+episodes: 50000
+set:
+  protocol.test_at:
+  - 25000
