@@ -59,6 +59,24 @@ def test_overwrite_replaces_only_a_marked_run_and_only_its_files(tmp_path, capsy
             shutil.rmtree(path) if path.is_dir() else path.unlink()
     assert main(fast_train(run, episodes=25)) == 0 and (run / "notes.txt").read_text() == "mine"
 
+    # killed while it wrote its marker (SIGKILL between the temporary and the rename): it never began
+    # either, and the half-written files go; someone else's dotfile makes the folder not ours
+    killed = tmp_path / "killed"
+    killed.mkdir()
+    (killed / ".lock").write_text("123\n")
+    (killed / ".subgoal-run.json.k2x9_q0a.tmp").write_text("")
+    assert main(fast_train(killed, episodes=25)) == 0
+    assert sorted(p.name for p in killed.glob(".*.tmp")) == []
+    (killed / ".config.yaml.a1b2c3d4.tmp").write_text("half")
+    (killed / ".env.tmp").write_text("theirs")
+    assert main(fast_train(killed, "--overwrite", episodes=25)) == 0
+    assert [p.name for p in killed.glob(".*.tmp")] == [".env.tmp"]
+    shutil.rmtree(killed)
+    killed.mkdir()
+    (killed / ".subgoal-run.json.k2x9_q0a.tmp").write_text("")
+    (killed / ".notes.txt.a1b2c3d4.tmp").write_text("theirs")
+    assert "not a run that subgoal wrote" in one_line_error(capsys, fast_train(killed, episodes=25))
+
     # replacing a run on one map by a run on another: the new run has the new map, not the old copy
     for name, text in (("a.txt", ".....\n.....\n"), ("b.txt", "......\n......\n")):
         (tmp_path / name).write_text(text)

@@ -16,10 +16,13 @@ _UMASK = os.umask(0)
 os.umask(_UMASK)
 
 
+_TEMPORARY = ".tmp"
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=_TEMPORARY, dir=path.parent)
     try:
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp creates 0600; give the file ordinary permissions
         with os.fdopen(fd, "wb") as fh:
@@ -30,6 +33,15 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def temporary_target(name: str) -> str | None:
+    """The file an ``atomic_write_bytes`` temporary called ``name`` was to become, or None when
+    ``name`` is no such temporary; a process killed (SIGKILL) mid-write leaves one behind."""
+    if not (name.startswith(".") and name.endswith(_TEMPORARY)):
+        return None
+    target, dot, _random = name[1 : -len(_TEMPORARY)].rpartition(".")
+    return target if dot and target else None
 
 
 def read_text(path: Path, what: str = "file") -> str:

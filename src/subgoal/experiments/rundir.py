@@ -8,12 +8,14 @@ ends, so a killed run never leaves a lock behind that blocks its resume.
 from __future__ import annotations
 
 import fcntl
+import fnmatch
 import json
 import os
 import shutil
 from pathlib import Path
 
 from subgoal.errors import UsageError
+from subgoal.experiments.files import atomic_write_json, temporary_target
 
 MARKER = "subgoal-run.json"
 LOCK = ".lock"
@@ -62,26 +64,34 @@ def check_out_path(out: Path) -> None:
         raise UsageError(f"{str(out)!r} is a file, not a directory; choose another --out")
 
 
+def _is_run_file(name: str) -> bool:
+    return any(fnmatch.fnmatchcase(name, pattern) for pattern in RUN_FILES)
+
+
+def is_half_written(name: str) -> bool:
+    """A temporary of a run file that a process killed mid-write left behind."""
+    target = temporary_target(name)
+    return target is not None and _is_run_file(target)
+
+
 def is_empty(out: Path) -> bool:
-    """Nothing in ``out`` but (perhaps) the lock."""
-    return all(p.name == LOCK for p in out.iterdir())
+    """Nothing in ``out`` but (perhaps) the lock and half-written run files: a run killed while it
+    wrote its marker holds no more than that, and it never began."""
+    return all(p.name == LOCK or is_half_written(p.name) for p in out.iterdir())
 
 
 def clear_run(out: Path) -> None:
     """Delete what a run wrote into ``out`` (the lock stays: its holder is replacing the run)."""
-    for pattern in RUN_FILES:
-        for path in out.glob(pattern):
-            if path.name == LOCK:
-                continue
-            if path.is_dir() and not path.is_symlink():
-                shutil.rmtree(path)
-            else:
-                path.unlink()
+    for path in out.iterdir():
+        if path.name == LOCK or not (_is_run_file(path.name) or is_half_written(path.name)):
+            continue
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
 
 
 def write_marker(out: Path) -> None:
-    from subgoal.experiments.files import atomic_write_json
-
     atomic_write_json(out / MARKER, {"format": MARKER_FORMAT})
 
 

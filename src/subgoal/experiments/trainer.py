@@ -162,7 +162,7 @@ class Trainer:
                     )
                 if is_run_dir(out) and not overwrite:  # a run stopped before its config.yaml never began
                     raise UsageError(f"{str(out)!r} already holds a run; use --resume to continue it or --overwrite")
-                clear_run(out)
+            clear_run(out)
             write_marker(out)
             save_yaml(cfg, out / "config.yaml")
             if is_map_path(cfg.env):
