@@ -1,9 +1,10 @@
 """Short runs of every algorithm whose metrics a refactor must not change.
 
-``python tests/reference_runs.py`` records them into ``tests/data/reference`` (run it on the code
-*before* a change); ``test_reference_runs.py`` reruns them and compares every column but the
-wall-clock, string for string. Floating-point results depend on the CPU's matrix kernels, so a
-recording holds the machine it was made on and is compared only on a machine of the same kind.
+``python tests/reference_runs.py`` records them into ``tests/data/reference/<machine>`` (run it on
+the code *before* a change); ``test_reference_runs.py`` reruns them and compares every column but
+the wall-clock, string for string. Floating-point results depend on the CPU's matrix kernels, so
+each kind of machine has its own recording (its folder's ``MACHINE`` names it), compared only on a
+machine of that kind.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import torch
 from helpers import outcome
 
 HERE = Path(__file__).parent
-DATA = HERE / "data" / "reference"
+RECORDINGS = HERE / "data" / "reference"
 FAST = {"eval_every": 25, "eval_episodes": 20, "test_episodes": 50, "checkpoint_every": 100}
 
 # name: (algorithm, world, episodes, preset, overrides)
@@ -59,6 +60,11 @@ def machine() -> str:
     return f"{platform.machine()} {vendor} {torch.backends.cpu.get_cpu_capability()} torch {torch.__version__}"
 
 
+def recording_dir(kind: str) -> Path:
+    """The folder of the recording made on a machine of this kind."""
+    return RECORDINGS / "-".join(kind.replace("+", " ").split())
+
+
 def run(name: str, out: Path) -> tuple[list[str], dict]:
     """The metrics.csv lines without their wall-clock column, and test.json without its timings."""
     from subgoal.api import train
@@ -73,13 +79,15 @@ def run(name: str, out: Path) -> tuple[list[str], dict]:
     return rows, test
 
 
-def record(out: Path) -> None:
-    DATA.mkdir(parents=True, exist_ok=True)
+def record(out: Path) -> Path:
+    data = recording_dir(machine())
+    data.mkdir(parents=True, exist_ok=True)
     for name in RUNS:
         rows, test = run(name, out)
-        (DATA / f"{name}.csv").write_text("\n".join(rows) + "\n")
-        (DATA / f"{name}.test.json").write_text(json.dumps(test, indent=1, sort_keys=True) + "\n")
-    (DATA / "MACHINE").write_text(machine() + "\n")
+        (data / f"{name}.csv").write_text("\n".join(rows) + "\n")
+        (data / f"{name}.test.json").write_text(json.dumps(test, indent=1, sort_keys=True) + "\n")
+    (data / "MACHINE").write_text(machine() + "\n")
+    return data
 
 
 if __name__ == "__main__":
@@ -87,5 +95,5 @@ if __name__ == "__main__":
 
     sys.path.insert(0, str(HERE))
     with tempfile.TemporaryDirectory() as tmp:
-        record(Path(tmp))
-    print(f"recorded {len(RUNS)} runs on {machine()} into {DATA}")
+        data = record(Path(tmp))
+    print(f"recorded {len(RUNS)} runs on {machine()} into {data}")

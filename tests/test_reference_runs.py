@@ -1,9 +1,10 @@
 """A short run of every algorithm gives the metrics recorded before the last refactor.
 
-The recordings (``tests/data/reference``, made by ``python tests/reference_runs.py``) are compared
-column by column, string for string, wall-clock left out. They hold the machine they were made
-on: on a CPU of another kind torch's matrix kernels round differently, and the test says so and
-skips rather than compare trajectories that may rightly part.
+The recordings (``tests/data/reference/<machine>``, made by ``python tests/reference_runs.py``) are
+compared column by column, string for string, wall-clock left out. Each holds the kind of machine
+it was made on: on a CPU of another kind torch's matrix kernels round differently, so a machine
+with no recording of its own says so and skips rather than compare trajectories that may rightly
+part.
 """
 
 from __future__ import annotations
@@ -12,9 +13,10 @@ import json
 import math
 
 import pytest
-from reference_runs import DATA, RUNS, machine, run
+from reference_runs import RECORDINGS, RUNS, machine, recording_dir, run
 
-RECORDED_ON = (DATA / "MACHINE").read_text().strip()
+DATA = recording_dir(machine())
+RECORDED_ON = sorted(path.read_text().strip() for path in RECORDINGS.glob("*/MACHINE"))
 
 
 def _same(a, b) -> bool:
@@ -23,7 +25,7 @@ def _same(a, b) -> bool:
 
 @pytest.mark.parametrize("name", list(RUNS))
 def test_a_short_run_is_the_recorded_one(tmp_path, name):
-    if machine() != RECORDED_ON:
+    if not (DATA / "MACHINE").is_file() or (DATA / "MACHINE").read_text().strip() != machine():
         pytest.skip(f"recorded on {RECORDED_ON}, this is {machine()}: rerun tests/reference_runs.py before a change")
     rows, test = run(name, tmp_path)
     recorded = (DATA / f"{name}.csv").read_text().splitlines()
