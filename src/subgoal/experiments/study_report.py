@@ -162,6 +162,12 @@ def study_report(study_dir: Path) -> str:
     }
     vicinity = any(np.isfinite(v) for v in final_vicinity.values())
     differing = _configuration_differences(study_dir, by_condition)
+    adopted = {
+        t.name: read_json(trial_dir(study_dir, t) / "adopted.json")
+        for rows in by_condition.values()
+        for t, _ in rows
+        if (trial_dir(study_dir, t) / "adopted.json").is_file()
+    }
     lines += [
         "| condition | seeds | test success | success IQM | steps / optimal | mean steps (successes) | optimal "
         "| subgoals | eval ≥ 0.9 at | ≥ 0.95 from | eval ≥ 0.9 at (env steps) | ≥ 0.95 from (env steps) "
@@ -179,7 +185,8 @@ def study_report(study_dir: Path) -> str:
         reach_steps, stay_steps = np.array(steps).T
         values = {name: [f(r) for r in rs] for name, f in metrics_of.items()}
         lines.append(
-            f"| {condition}{' *' if any(c == condition for c, _ in differing) else ''} "
+            f"| {condition}{' *' if any(c == condition for c, _ in differing) else ''}"
+            f"{' †' if any(t.name in adopted for t, _ in rows) else ''} "
             f"| {len(rs)} ({', '.join(str(t.seed) for t, _ in rows)}) "
             f"| {_fmt(est['success'].get(condition), values=values['success'])} "
             f"| {_fmt(est['success'].get(condition), 'iqm', values=values['success'])} "
@@ -237,19 +244,15 @@ def study_report(study_dir: Path) -> str:
         figure = panel_figure(groups, study_dir / "figures" / "learning-curves.png")
     if figure:
         lines += ["", f"![learning curves]({figure.relative_to(study_dir)})"]
-    adopted = [
-        (t.name, read_json(trial_dir(study_dir, t) / "adopted.json"))
-        for rows in by_condition.values()
-        for t, _ in rows
-        if (trial_dir(study_dir, t) / "adopted.json").is_file()
-    ]
     if adopted:
         lines += [
             "",
-            "Adopted trials (`subgoal study --adopt`: a finished run of the trial's configuration and seed, as long "
-            "or longer: its first episodes and its test there):",
+            "† Adopted trials (`subgoal study --adopt`: a finished run of the trial's configuration and seed, as long "
+            "or longer: its first episodes and its test there). Their wall-clock and peak RSS are the source run's, "
+            "of the code and machine it ran on (the source study's ANNOTATIONS.md), so on a row marked † those "
+            "columns do not compare speed with the other rows:",
         ]
-        lines += [f"- {name}: {a['source']} ({a['source_test']})" for name, a in sorted(adopted)]
+        lines += [f"- {name}: {a['source']} ({a['source_test']})" for name, a in sorted(adopted.items())]
     if failed:
         lines += ["", "Failed trials:"] + [f"- {t.name}: {err}" for t, err in failed]
     if missing:
