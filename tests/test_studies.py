@@ -316,6 +316,7 @@ def test_a_longer_run_tested_at_the_horizon_is_adopted_as_the_trial_it_contains(
     (trial,) = (out / "trials").iterdir()
     assert "adopted" in capsys.readouterr().out and (trial / "adopted.json").is_file()
     assert metrics_without_wall(trial) == metrics_without_wall(exact)
+    assert (trial / "diagnostics.csv").read_text() == (exact / "diagnostics.csv").read_text()  # to episode 50 of 75
     report = study_report(out)  # the row and the list say its wall-clock is the source run's
     assert "| ddqn-her-Empty-5x5-q.lr=0.0003 † | 1 (0) |" in report
     assert f"\n- {trial.name}: {longer}" in report and "do not compare speed" in report

@@ -4,7 +4,7 @@ Training never reads its horizon (``protocol.episodes``), evaluations draw from 
 own streams, and a test at episode N (``protocol.test_at``) draws exactly as the final
 test of an N-episode run (tested), so a 50k-episode run tested at 25k is the 25k trial
 of the same configuration and seed. Adopting copies its config (with the trial's
-horizon), its metrics up to N and that test, and records where they came from in
+horizon), its metrics and diagnostics up to N and that test, and records where they came from in
 ``adopted.json``; nothing is trained.
 """
 
@@ -42,25 +42,37 @@ def matching_trial(source: Path, trials: list[Trial]) -> tuple[Trial, Path]:
     raise UsageError(f"{source} matches no trial of the study (configuration, seed, or horizon differ)")
 
 
-def adopt_run(source: Path, trial: Trial, test: Path, dest: Path) -> None:
-    """Write ``dest`` as the finished trial, from ``source``'s first episodes and ``test``."""
-    if dest.exists() and any(dest.iterdir()):
-        raise UsageError(f"{dest} already holds the trial {trial.name}; remove it to adopt {source}")
-    cfg = trial.config()
-    n = cfg.protocol.episodes
-    with (source / "metrics.csv").open(newline="") as fh:
+def _rows_to(path: Path, n: int) -> str:
+    """The CSV at ``path`` up to episode ``n``, as text; refused if it stops before ``n``."""
+    with path.open(newline="") as fh:
         reader = csv.DictReader(fh)
         rows = [row for row in reader if int(row["episode"]) <= n]
         fields = reader.fieldnames
     if not rows or int(rows[-1]["episode"]) != n:
-        raise UsageError(f"{source}/metrics.csv does not reach episode {n}")
+        raise UsageError(f"{path} does not reach episode {n}")
     text = io.StringIO()
     writer = csv.DictWriter(text, fieldnames=fields, lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
+    return text.getvalue()
+
+
+def adopt_run(source: Path, trial: Trial, test: Path, dest: Path) -> None:
+    """Write ``dest`` as the finished trial, from ``source``'s first episodes and ``test``:
+    its metrics and, where the source wrote them, its diagnostics (the vicinity's size)."""
+    if dest.exists() and any(dest.iterdir()):
+        raise UsageError(f"{dest} already holds the trial {trial.name}; remove it to adopt {source}")
+    cfg = trial.config()
+    n = cfg.protocol.episodes
+    tables = {
+        name: _rows_to(source / name, n) for name in ("metrics.csv", "diagnostics.csv") if (source / name).is_file()
+    }
+    if "metrics.csv" not in tables:
+        raise UsageError(f"{source} holds no metrics.csv")
     result = read_json(test)
     dest.mkdir(parents=True, exist_ok=True)
     save_yaml(cfg, dest / "config.yaml")
-    atomic_write_text(dest / "metrics.csv", text.getvalue())
+    for name, text in tables.items():
+        atomic_write_text(dest / name, text)
     atomic_write_json(dest / "adopted.json", {"source": str(source), "source_test": test.name, "episodes": n})
     atomic_write_json(dest / "test.json", result)  # last: a trial with test.json is finished
