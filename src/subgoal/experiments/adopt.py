@@ -17,7 +17,7 @@ from pathlib import Path
 
 from subgoal.errors import UsageError
 from subgoal.experiments.config import save_yaml, to_dict
-from subgoal.experiments.files import atomic_write_json, atomic_write_text, read_json
+from subgoal.experiments.files import atomic_write_json, atomic_write_text, read_json, read_metric_rows
 from subgoal.experiments.setup import load_run_config
 from subgoal.experiments.study import Trial
 
@@ -43,15 +43,13 @@ def matching_trial(source: Path, trials: list[Trial]) -> tuple[Trial, Path]:
 
 
 def _rows_to(path: Path, n: int) -> str:
-    """The CSV at ``path`` up to episode ``n``, as text; refused if it stops before ``n``."""
-    with path.open(newline="") as fh:
-        reader = csv.DictReader(fh)
-        rows = [row for row in reader if int(row["episode"]) <= n]
-        fields = reader.fieldnames
+    """The CSV at ``path`` up to episode ``n``, as text; refused if it stops before ``n`` or is not
+    a run's metrics or diagnostics file."""
+    rows = [row for row in read_metric_rows(path, ("episode",)) if int(row["episode"]) <= n]
     if not rows or int(rows[-1]["episode"]) != n:
         raise UsageError(f"{path} does not reach episode {n}")
     text = io.StringIO()
-    writer = csv.DictWriter(text, fieldnames=fields, lineterminator="\n")
+    writer = csv.DictWriter(text, fieldnames=list(rows[0]), lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
     return text.getvalue()
