@@ -1,6 +1,7 @@
 """Train RCVL, load the run back, and walk one episode of the Gymnasium environment with it.
 
 python examples/train_and_roll_out.py --episodes 2000 --out runs/example-rcvl
+python examples/train_and_roll_out.py --env my-map.txt     # any world name or map file
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import argparse
 import gymnasium as gym
 
 import subgoal
+from subgoal.worlds import register_world
 
 
 def main() -> None:
@@ -25,7 +27,7 @@ def main() -> None:
     print(run.metrics[["episode", "env_steps", "success_rate"]].tail(3).to_string(index=False))
     print("final test:", {k: run.test[k] for k in ("success_rate", "steps_over_optimal")})
 
-    env = gym.make(f"subgoal/{args.env}-v0")
+    env = gym.make(register_world(args.env))
     obs, _ = env.reset(seed=1)
     run.reset()
     steps, terminated, truncated = 0, False, False

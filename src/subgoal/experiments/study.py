@@ -14,7 +14,8 @@ A study file::
     set: {agent.high_horizon: 15}      # optional, applied to every trial
     algo_set: {lrgp: {...}}            # optional, per algorithm
     grid: {agent.radius: [1, 2, 3]}    # optional, cartesian product of values,
-                                       # or a list of points [{agent.radius: 1, agent.symmetric: true}, ...]
+                                       # or a list of points [{agent.radius: 1, agent.symmetric: true}, ...];
+                                       # a point's `preset` replaces the study's preset for that point
     thesis: {...}                      # optional, the thesis's figures for the report
     conclusion: "..."                  # optional, the thesis's stated conclusion, quoted in the report
     claims: [...]                      # optional, that conclusion as checks with verdicts (claims.py)
@@ -174,7 +175,11 @@ def parse_study(spec: dict, source: str = "study") -> Study:
             raise UsageError(f"{source}: '{name}' must be a mapping")
     trials: list[Trial] = []
     for algo, env, point in itertools.product(algos, envs, points):
-        overrides = {**common, **(algo_set.get(algo) or {}), **dict(point)}
+        settings = {k: v for k, v in point if k != "preset"}
+        preset = dict(point).get("preset", spec.get("preset", "default"))
+        if not isinstance(preset, str):
+            raise UsageError(f"{source}: a preset must be a name, got {preset!r}")
+        overrides = {**common, **(algo_set.get(algo) or {}), **settings}
         label = "-".join([algo, Path(env).stem] + [f"{_short_key(k)}={_slug(v)}" for k, v in point])
         for seed in per_algo.get(algo, seeds):
             trials.append(
@@ -183,7 +188,7 @@ def parse_study(spec: dict, source: str = "study") -> Study:
                     algo=algo,
                     env=env,
                     seed=seed,
-                    preset=spec.get("preset", "default"),
+                    preset=preset,
                     episodes=episodes,
                     overrides=dotted_to_nested(overrides),
                     point=tuple(point),

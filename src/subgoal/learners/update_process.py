@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import contextlib
 import signal
-from collections.abc import Callable
+import sys
+from collections.abc import Callable, Iterator
 from typing import Any, Protocol
 
 import torch
@@ -49,12 +50,16 @@ class UpdateProcess:
         self._conn, child_end = context.Pipe()
         self._process = context.Process(
             target=_serve,
-            args=(child_end, make_steps, threads),
+            args=(child_end, threads),
             daemon=True,  # never outlives the run
             name="subgoal-update-process",
         )
-        self._process.start()
+        with _main_module_hidden():
+            self._process.start()
         child_end.close()
+        # Sent after the start, not as the target's arguments: a failure to rebuild the steps in the
+        # child is then the child's own error message, not a dead process.
+        self._call("init", make_steps)
         self.load_optimizer_state(optimizer_state)
 
     def _call(self, *message):
@@ -100,22 +105,46 @@ class UpdateProcess:
         self._conn.close()
 
 
-def _serve(conn, make_steps: Callable[[], Steps], threads: int) -> None:
+@contextlib.contextmanager
+def _main_module_hidden() -> Iterator[None]:
+    """Start a spawned child without re-running the parent's script.
+
+    A spawned child imports the parent's ``__main__`` by its file, so an unguarded script that
+    trains would train again in the child. The child needs nothing from ``__main__`` (its steps
+    are built from subgoal's own classes), so it is started as from an interactive interpreter,
+    which has no main file to import."""
+    main = sys.modules.get("__main__")
+    saved = {name: getattr(main, name) for name in ("__file__", "__spec__") if hasattr(main, name)}
+    for name in saved:
+        delattr(main, name)
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            setattr(main, name, value)
+
+
+def _serve(conn, threads: int) -> None:
     """The child: answer the parent's requests until it says stop or goes away."""
     # Ctrl-C is for the parent to handle; the child ends when the parent stops it or goes away
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     torch.set_num_threads(threads)
-    steps = make_steps()
-    handlers = {
-        "run": steps.run,
-        "get_optimizer": steps.optimizer_state,
-        "set_optimizer": steps.load_optimizer_state,
-    }
+    handlers: dict[str, Callable] = {}
+
+    def init(make_steps: Callable[[], Steps]) -> None:
+        steps = make_steps()
+        handlers.update(run=steps.run, get_optimizer=steps.optimizer_state, set_optimizer=steps.load_optimizer_state)
+
+    handlers["init"] = init
     while True:
         try:
-            command, *args = conn.recv()
+            message = conn.recv()
         except (EOFError, OSError):  # the parent is gone
             return
+        except Exception as exc:  # a message that does not unpickle here
+            conn.send(("error", f"{type(exc).__name__}: {exc}"))
+            continue
+        command, *args = message
         if command == "stop":
             return
         try:

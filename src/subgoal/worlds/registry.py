@@ -115,11 +115,22 @@ def resolve_layout(name: str) -> Layout:
 
 
 def register_world(name: str) -> str:
-    """Register any world name (a generated maze of any size and seed, say) with Gymnasium; its id."""
-    short = world_name(name)
-    gym_id = f"{NAMESPACE}/{short}-v0"
-    if gym_id not in gym.registry:
-        gym.register(gym_id, entry_point=make_env, kwargs={"world": short})
+    """Register any world with Gymnasium and return its id: a name (a generated maze of any size
+    and seed, say) as ``subgoal/NAME-v0``, a map file as ``subgoal/FILENAME-v0`` (``mymap.txt`` gives
+    ``subgoal/mymap.txt-v0``). Two different map files of one file name cannot both be registered."""
+    if is_map_path(name):
+        path = Path(name).resolve()
+        Layout.from_file(path)  # refuse a bad map here, not at the first gym.make
+        gym_id, world = f"{NAMESPACE}/{path.name}-v0", str(path)
+    else:
+        world = world_name(name)
+        gym_id = f"{NAMESPACE}/{world}-v0"
+    if gym_id in gym.registry:
+        registered = gym.registry[gym_id].kwargs.get("world")
+        if registered != world:
+            raise ValueError(f"{gym_id} is already registered for {registered}; rename the map file {name!r}")
+        return gym_id
+    gym.register(gym_id, entry_point=make_env, kwargs={"world": world})
     return gym_id
 
 
