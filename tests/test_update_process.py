@@ -127,3 +127,69 @@ def test_a_run_alone_on_a_machine_with_two_cores_gets_the_update_process(monkeyp
     assert not resolve_config("ddqn-her", env="Empty-5x5", alone=True).protocol.update_process  # one learner
     told = resolve_config("rcvl", alone=True, overrides={"protocol": {"update_process": False}})
     assert not told.protocol.update_process  # the user's word stands
+
+
+def _steps_that_fail_to_build():
+    raise RuntimeError("no steps here")
+
+
+def test_a_child_that_cannot_build_its_steps_reports_its_own_error():
+    from subgoal.learners.update_process import UpdateProcess
+
+    with pytest.raises(UpdateProcessError, match="RuntimeError: no steps here"):
+        UpdateProcess(_steps_that_fail_to_build, {}, threads=1)
+
+
+def test_a_reply_still_owed_is_taken_before_the_next_request():
+    """Ctrl-C while steps were running leaves their reply in the pipe; closing the learner then asks
+    for the optimiser state, and must get that, not the steps' statistics."""
+    algo = _trained_rcvl(3)
+    algo.start_update_process(1)
+    low = algo.learners.low
+    low.update_async()  # submitted, its result never taken
+    state = low._runner.optimizer_state()
+    assert isinstance(state, dict) and "state" in state
+    algo.close()
+
+
+UNGUARDED_SCRIPT = """
+import subgoal
+run = subgoal.train("rcvl", "FourRooms-5x5", episodes=50, out="run", protocol={{"update_process": {update}, "eval_every": 25,
+                    "eval_episodes": 5, "test_episodes": 10, "checkpoint_every": 25}})
+print("success", run.test["success_rate"], run.config.protocol.update_process)
+"""
+
+
+def test_an_unguarded_script_trains_with_the_update_process(tmp_path):
+    """A spawned child re-imports ``__main__`` by its file; a top-level train call must not run twice."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "train.py"
+    script.write_text(UNGUARDED_SCRIPT.format(update="True"))
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip().endswith("True")
+
+
+def test_ctrl_c_ends_a_run_with_its_update_process_in_one_line(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from helpers import cli_process
+
+    out = tmp_path / "r"
+    argv = ["train", "--algo", "rcvl", "--env", "FourRooms-15x15", "--episodes", "5000", "--out", str(out), "--quiet"]
+    argv += ["--set", "protocol.update_process=true"]
+    process = subprocess.Popen(
+        cli_process(argv), stderr=subprocess.PIPE, text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)
+    )
+    deadline = time.monotonic() + 120
+    while not (out / "metrics.csv").is_file() and time.monotonic() < deadline:  # training is under way
+        time.sleep(0.2)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130
+    assert err.strip().count("\n") == 0 and "interrupted" in err, err[-2000:]

@@ -341,3 +341,20 @@ def test_render_frame_shows_agent_goal_and_subgoals(tmp_path):
     save_png(frame, tmp_path / "f.png")
     save_gif([frame, frame], tmp_path / "f.gif")
     assert (tmp_path / "f.png").stat().st_size > 0 and (tmp_path / "f.gif").stat().st_size > 0
+
+
+def test_a_map_file_registers_with_gymnasium(tmp_path):
+    from subgoal.worlds import register_world
+
+    path = tmp_path / "mymap.txt"
+    path.write_text("#####\n#...#\n#.#.#\n#...#\n#####\n")
+    gym_id = register_world(str(path))
+    assert gym_id == "subgoal/mymap.txt-v0" and register_world(str(path)) == gym_id  # idempotent
+    env = gym.make(gym_id)
+    obs, _ = env.reset(seed=0)
+    assert int((~env.unwrapped.world.layout.walls).sum()) == 8 and set(obs) == {"state", "goal"}
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    (other / "mymap.txt").write_text(path.read_text())
+    with pytest.raises(ValueError, match="already registered"):
+        register_world(str(other / "mymap.txt"))

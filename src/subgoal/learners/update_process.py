@@ -57,12 +57,16 @@ class UpdateProcess:
         with _main_module_hidden():
             self._process.start()
         child_end.close()
+        self._unanswered = 0  # steps submitted whose result was not yet taken
+        self._torn = False  # a receive was interrupted (Ctrl-C): the pipe may hold half a message
         # Sent after the start, not as the target's arguments: a failure to rebuild the steps in the
         # child is then the child's own error message, not a dead process.
         self._call("init", make_steps)
         self.load_optimizer_state(optimizer_state)
 
     def _call(self, *message):
+        while self._unanswered:  # a request's reply comes after the replies still owed
+            self._answer()
         self._send(message)
         return self._receive()
 
@@ -73,10 +77,15 @@ class UpdateProcess:
             raise UpdateProcessError(self._gone()) from None
 
     def _receive(self):
+        if self._torn:
+            raise UpdateProcessError("the update process was interrupted")
         try:
             status, value = self._conn.recv()
         except (EOFError, OSError):
             raise UpdateProcessError(self._gone()) from None
+        except BaseException:
+            self._torn = True
+            raise
         if status == "error":
             raise UpdateProcessError(f"the update process failed: {value}")
         return value
@@ -87,7 +96,13 @@ class UpdateProcess:
 
     def submit(self, batches) -> Callable[[], Any]:
         self._send(("run", batches))
-        return self._receive
+        self._unanswered += 1
+        return self._answer
+
+    def _answer(self):
+        value = self._receive()
+        self._unanswered -= 1
+        return value
 
     def optimizer_state(self) -> dict:
         return self._call("get_optimizer")
@@ -113,15 +128,17 @@ def _main_module_hidden() -> Iterator[None]:
     trains would train again in the child. The child needs nothing from ``__main__`` (its steps
     are built from subgoal's own classes), so it is started as from an interactive interpreter,
     which has no main file to import."""
-    main = sys.modules.get("__main__")
-    saved = {name: getattr(main, name) for name in ("__file__", "__spec__") if hasattr(main, name)}
-    for name in saved:
-        delattr(main, name)
+    main = sys.modules["__main__"]
+    spec, file = getattr(main, "__spec__", None), getattr(main, "__file__", None)
+    main.__spec__ = None
+    if file is not None:
+        del main.__file__
     try:
         yield
     finally:
-        for name, value in saved.items():
-            setattr(main, name, value)
+        main.__spec__ = spec
+        if file is not None:
+            main.__file__ = file
 
 
 def _serve(conn, threads: int) -> None:
