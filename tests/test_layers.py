@@ -10,7 +10,7 @@ import subgoal
 
 ROOT = Path(subgoal.__file__).resolve().parent
 # Lower first: a module may import from its own layer and the layers before it.
-LAYERS = ["errors", "processes", "worlds", "learners", "hierarchy", "algorithms", "experiments", "api", "cli"]
+LAYERS = ["errors", "processes", "inputs", "worlds", "learners", "hierarchy", "algorithms", "experiments", "api", "cli"]
 
 
 def module_name(path: Path) -> str:

@@ -142,7 +142,7 @@ def load_checkpoint(path: Path, identity: dict, may_lack: tuple[str, ...] = ()) 
         meta = json.loads((path / _STATE).read_text())
     except FileNotFoundError:
         raise CheckpointError(f"checkpoint {str(path)!r} is missing or incomplete") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError):
         raise CheckpointError(f"checkpoint {str(path)!r} is corrupt (unreadable state.json)") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
@@ -171,7 +171,9 @@ def load_checkpoint(path: Path, identity: dict, may_lack: tuple[str, ...] = ()) 
         with np.load(io.BytesIO(blobs[_ARRAYS]), allow_pickle=False) as npz:
             arrays = {k: npz[k] for k in npz.files}
         state = _unflatten(meta["state"], tensors, arrays)
-        episode = int(meta["episode"])
+        episode = meta["episode"]
+        if isinstance(episode, bool) or not isinstance(episode, int) or episode < 0:
+            raise ValueError(f"episode {episode!r}")
     except Exception as exc:  # a checksummed file that still fails to parse, or names a missing entry
         raise CheckpointError(f"checkpoint {str(path)!r} cannot be read ({exc.__class__.__name__})") from None
     return episode, state

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from subgoal.errors import UsageError
@@ -65,6 +66,11 @@ class ProtocolConfig:
             )
         if any(e <= 0 or e % self.eval_every for e in self.test_at):
             raise ValueError(f"protocol.test_at must hold positive multiples of eval_every, got {list(self.test_at)}")
+        if any(e > self.episodes for e in self.test_at):
+            raise ValueError(
+                f"protocol.test_at {list(self.test_at)} lies beyond protocol.episodes ({self.episodes}): "
+                "that test would never run"
+            )
         if self.max_episode_steps is not None and self.max_episode_steps <= 0:
             raise ValueError(f"protocol.max_episode_steps must be positive, got {self.max_episode_steps}")
 
@@ -88,6 +94,12 @@ class TrainConfig:
         self.agent.validate()
         if self.protocol.update_process and not algorithm_entry(self.algo).cls.update_process:
             raise ValueError(f"protocol.update_process: {self.algo} has a single learner, nothing to run beside it")
+
+
+def check_seed(seed: Any, what: str = "seed") -> None:
+    """A seed is an integer from 0 to 2^63 - 1 (numpy's streams take no negative one)."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**63:
+        raise UsageError(f"{what} must be an integer from 0 to 2^63 - 1, got {seed!r}")
 
 
 # --- conversion between dataclasses and plain data ------------------------------------
@@ -217,11 +229,38 @@ def _expanded_size(node: yaml.Node, sizes: dict[int, int]) -> int:
     return sizes[id(node)]
 
 
+class _DuplicateKey(yaml.YAMLError):
+    pass
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """The safe loader, refusing a mapping that names a key twice (YAML would keep the last one)."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                if isinstance(key, list):
+                    key = tuple(key)
+                try:
+                    duplicate = key in seen
+                except TypeError:  # an unhashable key: the constructor refuses it below
+                    break
+                if duplicate:
+                    raise _DuplicateKey(f"key {key!r} appears twice (line {key_node.start_mark.line + 1})")
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
 def safe_yaml(text: str, source: str) -> Any:
-    """YAML's safe subset, refusing documents that expand beyond ``MAX_YAML_NODES`` (alias bombs)."""
+    """YAML's safe subset, refusing documents that expand beyond ``MAX_YAML_NODES`` (alias bombs)
+    and mappings with a key given twice."""
     if len(text) > MAX_YAML_BYTES:
         raise UsageError(f"{source} is larger than {MAX_YAML_BYTES} bytes")
-    loader = yaml.SafeLoader(text)
+    loader = _StrictLoader(text)
     try:
         node = loader.get_single_node()
         if node is None:
@@ -229,6 +268,8 @@ def safe_yaml(text: str, source: str) -> Any:
         if _expanded_size(node, {}) > MAX_YAML_NODES:
             raise UsageError(f"{source} expands to more than {MAX_YAML_NODES:,} YAML nodes (nested aliases?)")
         return loader.construct_document(node)
+    except _DuplicateKey as exc:
+        raise UsageError(f"{source}: {exc}") from None
     except yaml.YAMLError as exc:
         raise UsageError(f"{source} is not valid YAML ({exc.__class__.__name__})") from None
     except RecursionError:
@@ -240,7 +281,7 @@ def safe_yaml(text: str, source: str) -> Any:
 def load_yaml(path: str | Path) -> dict:
     from subgoal.experiments.files import read_text
 
-    data = safe_yaml(read_text(path, "config file"), f"config file {str(path)!r}")
+    data = safe_yaml(read_text(path, "config file", limit=MAX_YAML_BYTES), f"config file {str(path)!r}")
     if data is None:
         return {}
     if not isinstance(data, dict):

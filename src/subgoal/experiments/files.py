@@ -11,6 +11,9 @@ import tempfile
 from pathlib import Path
 
 from subgoal.errors import UsageError
+from subgoal.inputs import read_bounded_text
+
+RESULT_BYTES = 256 * 2**20  # a run's own files: metrics of millions of evaluations still fit
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -44,14 +47,9 @@ def temporary_target(name: str) -> str | None:
     return target if dot and target else None
 
 
-def read_text(path: Path, what: str = "file") -> str:
-    """A text file's content; an unreadable or non-UTF-8 file is one line naming it."""
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise UsageError(f"{what} {str(path)!r} is not UTF-8 text") from None
-    except OSError as exc:
-        raise UsageError(f"cannot read {what} {str(path)!r}: {exc.strerror}") from None
+def read_text(path: Path, what: str = "file", limit: int = RESULT_BYTES) -> str:
+    """A text file's content; an unreadable, oversized, non-regular or non-UTF-8 file is one line naming it."""
+    return read_bounded_text(path, limit, what)
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -78,7 +76,7 @@ def read_json(path: Path) -> dict:
     """A test result; a file that is not one is one line naming it."""
     try:
         data = json.loads(read_text(path, "result file"))
-    except ValueError:
+    except (ValueError, RecursionError):
         raise UsageError(f"{str(path)!r} is not valid JSON") from None
     if not isinstance(data, dict):
         raise UsageError(f"{str(path)!r} does not hold a test result")

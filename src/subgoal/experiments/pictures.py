@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from subgoal.errors import UsageError
+from subgoal.experiments.config import check_seed
 from subgoal.worlds.limits import check_render_fits
 from subgoal.worlds.render import Renderer, save_gif, save_png
 
@@ -26,6 +27,7 @@ def render_target(target: str, out: Path | None, episodes: int = 1, seed: int = 
 
     if episodes <= 0:
         raise ValueError(f"--episodes must be positive, got {episodes}")
+    check_seed(seed, "--seed")
     path = Path(target)
     rng = np.random.default_rng(seed)
     written: list[Path] = []

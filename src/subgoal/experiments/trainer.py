@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import re
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -27,9 +28,16 @@ from threadpoolctl import threadpool_limits
 from subgoal.algorithms import build_algorithm
 from subgoal.errors import CheckpointError, TrainingDiverged, UsageError
 from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
-from subgoal.experiments.config import TrainConfig, save_yaml
+from subgoal.experiments.config import TrainConfig, check_seed, save_yaml
 from subgoal.experiments.evaluation import EVAL_STREAM, TEST_STREAM, evaluate
-from subgoal.experiments.files import atomic_write_json, atomic_write_text, read_json, read_metric_rows, read_text
+from subgoal.experiments.files import (
+    atomic_write_bytes,
+    atomic_write_json,
+    atomic_write_text,
+    read_json,
+    read_metric_rows,
+    read_text,
+)
 from subgoal.experiments.report import machine
 from subgoal.experiments.rundir import (
     MARKER,
@@ -41,6 +49,7 @@ from subgoal.experiments.rundir import (
     is_run_dir,
     write_marker,
 )
+from subgoal.inputs import MAP_BYTES
 from subgoal.worlds import Oracle, World, check_run_fits, is_map_path, resolve_layout
 from subgoal.worlds.layout import Layout
 
@@ -83,6 +92,7 @@ RESULT_KEYS = [
 
 MAP_FILE = "map.txt"
 DIAGNOSTICS_FILE = "diagnostics.csv"
+LOG_FILES = ("metrics.csv", DIAGNOSTICS_FILE)
 
 
 def run_layout(cfg: TrainConfig, out: Path | None = None) -> Layout:
@@ -90,7 +100,7 @@ def run_layout(cfg: TrainConfig, out: Path | None = None) -> Layout:
     nor another working directory changes the world of a run), else the world by name."""
     stored = Path(out) / MAP_FILE if out is not None else None
     if stored is not None and stored.is_file():
-        return Layout.from_ascii(read_text(stored, "the run's map"), name=Path(cfg.env).stem)
+        return Layout.from_ascii(read_text(stored, "the run's map", limit=MAP_BYTES), name=Path(cfg.env).stem)
     return resolve_layout(cfg.env)
 
 
@@ -141,6 +151,7 @@ class Trainer:
         self.wall_seconds = 0.0
         self._window_success: list[bool] = []
         self._window_loss: list[float] = []
+        self._logs: dict[str, bytes] | None = None  # the logs as the restored checkpoint holds them
 
     # --- run directory --------------------------------------------------------
     @classmethod
@@ -217,20 +228,43 @@ class Trainer:
         # checkpoints from before the world's hash was stored: a registered world's name fixes its map
         legacy = () if is_map_path(self.cfg.env) else ("world_sha256",)
         episode, state = load_checkpoint(ckpt, identity(self.cfg, self.world), may_lack=legacy)
+        if not isinstance(state, dict):
+            raise CheckpointError(f"checkpoint {str(ckpt)!r} is corrupt (its state is no mapping)")
         try:
             self.algo.load_state_dict(state["algorithm"])
         except (KeyError, AttributeError, RuntimeError, ValueError, TypeError) as exc:
-            raise CheckpointError(f"checkpoint {str(ckpt)!r} does not fit this {self.cfg.algo} ({exc})") from None
+            raise CheckpointError(
+                f"checkpoint {str(ckpt)!r} does not fit this {self.cfg.algo} ({_misfit(exc)})"
+            ) from None
+        env_steps, wall = state.get("env_steps"), state.get("wall_seconds")
+        if isinstance(env_steps, bool) or not isinstance(env_steps, int) or env_steps < 0:
+            raise CheckpointError(f"checkpoint {str(ckpt)!r} is corrupt (env_steps {env_steps!r})")
+        if isinstance(wall, bool) or not isinstance(wall, int | float) or not 0 <= wall < math.inf:
+            raise CheckpointError(f"checkpoint {str(ckpt)!r} is corrupt (wall_seconds {wall!r})")
+        logs = state.get("logs")
+        if logs is not None and not (
+            isinstance(logs, dict)
+            and set(logs) == set(LOG_FILES)
+            and all(isinstance(v, np.ndarray) and v.dtype == np.uint8 and v.ndim == 1 for v in logs.values())
+        ):
+            raise CheckpointError(f"checkpoint {str(ckpt)!r} is corrupt (its copy of the run's logs)")
+        self._logs = None if logs is None else {name: logs[name].tobytes() for name in LOG_FILES}
         self.episode = episode
-        self.env_steps = int(state["env_steps"])
-        self.wall_seconds = float(state["wall_seconds"])
+        self.env_steps = env_steps
+        self.wall_seconds = float(wall)
 
     def _diagnostic_columns(self) -> list[str]:
         return ["episode", *sorted(self.algo.diagnostics())]
 
     def _truncate_metrics(self) -> None:
-        """Drop metric and diagnostic rows written after the checkpoint we resume from (a run begun
-        before diagnostics.csv existed gets one from here on)."""
+        """Put back the metric and diagnostic rows as they were at the checkpoint we resume from:
+        rows written after it are dropped, torn or lost rows restored from the checkpoint's copy.
+        (Checkpoints from before that copy: later rows dropped; a run begun before diagnostics.csv
+        existed gets one from here on.)"""
+        if self._logs is not None:
+            for name, data in self._logs.items():
+                atomic_write_bytes(self.out / name, data)
+            return
         for path, columns, numeric in (
             (self.out / "metrics.csv", METRIC_COLUMNS, ("episode", "success_rate")),
             (self.out / DIAGNOSTICS_FILE, self._diagnostic_columns(), ("episode",)),
@@ -247,6 +281,8 @@ class Trainer:
             "algorithm": self.algo.state_dict(),
             "env_steps": self.env_steps,
             "wall_seconds": self.wall_seconds,
+            # the rows so far, under the checkpoint's checksum: a resume restores them exactly
+            "logs": {name: _file_bytes(self.out / name) for name in LOG_FILES},
         }
         if not _finite(state["algorithm"]):
             raise TrainingDiverged(
@@ -340,6 +376,7 @@ class Trainer:
         if n <= 0:
             raise UsageError(f"test episodes must be positive, got {n}")
         test_seed = self.cfg.seed if seed is None else seed
+        check_seed(test_seed, "the test seed")
         rng = np.random.default_rng([test_seed, TEST_STREAM])
         tic = time.perf_counter()
         metrics = evaluate(self.algo, self.world, self.oracle, rng, n)
@@ -365,6 +402,10 @@ class Trainer:
         return result
 
 
+def _file_bytes(path: Path) -> np.ndarray:
+    return np.frombuffer(path.read_bytes(), dtype=np.uint8)
+
+
 def peak_rss_mb() -> float:
     """The most resident memory this process has held (an update process holds its own)."""
     import resource
@@ -379,6 +420,21 @@ def _last_eval_success(path: Path, rows: int) -> float:
         return float("nan")
     values = [float(r["success_rate"]) for r in read_metric_rows(path)]
     return float(np.mean(values[-max(rows, 1) :])) if values else float("nan")
+
+
+_SIZE_MISMATCH = re.compile(
+    r"size mismatch for (\S+): copying a param with shape torch\.Size\((\[[^\]]*\])\) from checkpoint, "
+    r"the shape in current model is torch\.Size\((\[[^\]]*\])\)"
+)
+
+
+def _misfit(exc: BaseException) -> str:
+    """Why a checkpoint's state does not load, in one line (torch's own message spans several)."""
+    text = str(exc)
+    if match := _SIZE_MISMATCH.search(text):
+        name, stored, expected = match.groups()
+        return f"tensor {name} has shape {stored} in the checkpoint and {expected} in this network"
+    return " ".join(text.split())
 
 
 def _finite(state) -> bool:

@@ -14,6 +14,7 @@ import torch
 from torch import nn
 
 from subgoal.worlds.core import N_DIRS, World
+from subgoal.worlds.limits import memory_limit
 
 EncodingName = Literal["raw", "onehot", "grid"]
 ENCODINGS: tuple[str, ...] = ("raw", "onehot", "grid")
@@ -23,6 +24,7 @@ def validate_learner(cfg, prefix: str) -> None:
     """Checks shared by the learner configs: widths, encoding, optimiser, discount, replay."""
     if not cfg.hidden or any(int(h) <= 0 for h in cfg.hidden):
         raise ValueError(f"{prefix}hidden must be positive widths, got {cfg.hidden}")
+    check_widths_fit(tuple(int(h) for h in cfg.hidden), f"{prefix}hidden")
     if cfg.encoding not in ENCODINGS:
         raise ValueError(f"{prefix}encoding must be one of {', '.join(ENCODINGS)}, got {cfg.encoding!r}")
     for name in ("lr", "buffer_size", "batch_size"):
@@ -35,6 +37,23 @@ def validate_learner(cfg, prefix: str) -> None:
     if cfg.updates_per_episode < 0:
         raise ValueError(f"{prefix}updates_per_episode must be >= 0, got {cfg.updates_per_episode}")
     check_device(cfg.device, f"{prefix}device")
+
+
+# float32 copies of a learner's weights: the networks and their targets, twin critics, gradients and
+# Adam's two moments.
+WEIGHT_COPIES = 8
+
+
+def check_widths_fit(hidden: tuple[int, ...], what: str) -> None:
+    """Refuse hidden widths whose weights alone would not fit in memory, before torch allocates them."""
+    weights = sum(a * b for a, b in zip(hidden, hidden[1:])) + sum(hidden)
+    need = weights * 4 * WEIGHT_COPIES
+    limit = memory_limit()
+    if need > limit:
+        raise ValueError(
+            f"{what}={list(hidden)}: {weights:,} weights a network would need about {need / 2**30:,.1f} GB "
+            f"with its copies, more than the limit of {limit / 2**30:,.1f} GB"
+        )
 
 
 def check_device(name: str, what: str = "device") -> torch.device:

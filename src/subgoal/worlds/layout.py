@@ -14,6 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from subgoal.errors import UsageError
+from subgoal.inputs import MAP_BYTES, read_bounded_text
+
 WALL = "#"
 FREE = "."
 
@@ -92,7 +95,7 @@ class Layout:
 
         Blank leading and trailing lines and trailing whitespace are ignored.
         """
-        rows = [line.rstrip() for line in text.strip("\n").splitlines()]
+        rows = [line.rstrip() for line in text.removeprefix("\ufeff").strip("\n").splitlines()]
         while rows and not rows[-1]:
             rows.pop()
         if not rows:
@@ -111,11 +114,9 @@ class Layout:
     def from_file(cls, path: str | Path) -> Layout:
         path = Path(path)
         try:
-            text = path.read_text(encoding="utf-8")
-        except UnicodeDecodeError:
-            raise ValueError(f"map file {str(path)!r} is not UTF-8 text") from None
-        except OSError as exc:
-            raise ValueError(f"cannot read map file {str(path)!r}: {exc.strerror}") from None
+            text = read_bounded_text(path, MAP_BYTES, "map file")
+        except UsageError as exc:
+            raise ValueError(str(exc)) from None
         return cls.from_ascii(text, name=path.stem)
 
     def to_ascii(self) -> str:

@@ -10,6 +10,7 @@ with one line that names its size and the memory it would need.
 
 from __future__ import annotations
 
+import math
 import os
 
 from subgoal.worlds.layout import Layout
@@ -24,9 +25,16 @@ class WorldTooLarge(ValueError):
 
 
 def memory_limit() -> int:
+    """``SUBGOAL_MEMORY_LIMIT`` (bytes: ``2e9``, ``2000000000``), else 80% of this machine's memory."""
     text = os.environ.get("SUBGOAL_MEMORY_LIMIT")
     if text:
-        return int(float(text))
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not (math.isfinite(value) and value >= 1):
+            raise ValueError(f"SUBGOAL_MEMORY_LIMIT must be a positive number of bytes (say 8e9), got {text!r}")
+        return int(value)
     return int(0.8 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
 
 
@@ -34,21 +42,31 @@ def _gb(n: float) -> str:
     return f"{n / 2**30:,.1f} GB" if n >= 2**30 else f"{n / 2**20:,.0f} MB"
 
 
-def _check(layout: Layout, need: float, what: str) -> None:
+def check_bytes_fit(name: str, need: float, what: str) -> None:
+    """Refuse ``need`` bytes over the limit, naming what needs them."""
     limit = memory_limit()
     if need > limit:
-        cells = int((~layout.walls).sum())
         raise WorldTooLarge(
-            f"world {layout.name!r} ({layout.width}x{layout.height}, {cells:,} free cells, {cells * N_DIRS:,} poses) "
-            f"is too large: {what} would need about {_gb(need)}, more than the limit of {_gb(limit)}"
+            f"{name} is too large: {what} would need about {_gb(need)}, more than the limit of {_gb(limit)}"
         )
+
+
+def _check(layout: Layout, need: float, what: str) -> None:
+    cells = int((~layout.walls).sum())
+    name = f"world {layout.name!r} ({layout.width}x{layout.height}, {cells:,} free cells, {cells * N_DIRS:,} poses)"
+    check_bytes_fit(name, need, what)
+
+
+def world_bytes(cells: int) -> int:
+    """The tables every use of a world builds: the transition table and the oracle's sparse graph."""
+    return cells * N_DIRS * 3 * 8 * 2
 
 
 def run_bytes(layout: Layout, algo: str) -> int:
     """Memory of the world-sized tables of a training run (replay buffers excluded: the config sizes them)."""
     cells = int((~layout.walls).sum())
     poses = cells * N_DIRS
-    tables = poses * 3 * 8 * 2  # the transition table and the oracle's sparse graph
+    tables = world_bytes(cells)
     tables += poses * 4 * 1024  # a network pass over every pose (greedy tables): activations, input features
     if algo in HIERARCHIES:
         tables += (poses + cells) * ((poses + 7) // 8)  # reachability bits, vicinity bits

@@ -15,18 +15,31 @@ import re
 import numpy as np
 
 from subgoal.worlds.layout import FREE, WALL
+from subgoal.worlds.limits import WorldTooLarge, check_bytes_fit, world_bytes
 
 MAZE_NAME = re.compile(r"(?P<kind>Maze|BraidMaze)-(?P<width>\d+)x(?P<height>\d+)-s(?P<seed>\d+)")
 MIN_SIZE = 5
 STEPS = ((2, 0), (-2, 0), (0, 2), (0, -2))
+# The generator carves about 100,000 rooms a second; a world of a million rooms (2001x2001) is
+# already far beyond what any algorithm's tables fit in memory, and beyond it generation alone takes minutes.
+MAX_ROOMS = 1_002_001
 
 
 def check_maze(width: int, height: int, seed: int) -> None:
+    """Refuse a maze name from its size alone, before anything is generated or allocated."""
     for name, n in (("width", width), ("height", height)):
         if n < MIN_SIZE or n % 2 == 0:
             raise ValueError(f"a maze's {name} must be odd and at least {MIN_SIZE}, got {n}")
     if not 0 <= seed < 2**32:
         raise ValueError(f"a maze's seed must be from 0 to 2^32 - 1, got {seed}")
+    rooms = ((width + 1) // 2) * ((height + 1) // 2)
+    if rooms > MAX_ROOMS:
+        raise WorldTooLarge(
+            f"maze {width}x{height} has {rooms:,} rooms: generating it would take about {rooms / 1e5:,.0f} s "
+            f"and no algorithm's tables would fit; the limit is {MAX_ROOMS:,} rooms (2001x2001)"
+        )
+    free = 2 * rooms  # the rooms and about as many passages between them
+    check_bytes_fit(f"maze {width}x{height}", world_bytes(free) + 3 * width * height, "its world's tables")
 
 
 def maze_walls(width: int, height: int, seed: int, braid: bool = False) -> np.ndarray:
