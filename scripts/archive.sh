@@ -3,6 +3,8 @@
 # (tracked): their config, metrics, diagnostics and tests, never checkpoints. A run already archived is left as
 # it is (archived files are never rewritten); unfinished runs are listed and left alone: a later
 # session resumes them from their own checkpoints (`subgoal train --resume`, `subgoal study`).
+# Each run is copied into a temporary folder beside its destination and renamed into place whole, so an
+# archive killed half-way leaves no partial run that a later archive would take for finished.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 for run in runs/*/*/ runs/studies/*/trials/*/; do
@@ -16,11 +18,18 @@ for run in runs/*/*/ runs/studies/*/trials/*/; do
   if [ -f "$dest/test.json" ]; then
     continue
   fi
-  mkdir -p "$dest"
-  cp "$run"/config.yaml "$run"/metrics.csv "$run"/test*.json "$dest"/
+  if [ -e "$dest" ]; then
+    echo "a partial archive, left alone (remove it to archive the run again): $dest"
+    continue
+  fi
+  staging=$(dirname "$dest")/.$(basename "$dest").archiving
+  rm -rf "$staging"
+  mkdir -p "$staging"
+  cp "$run"/config.yaml "$run"/metrics.csv "$run"/test*.json "$staging"/
   for extra in adopted.json diagnostics.csv; do
-    if [ -f "$run/$extra" ]; then cp "$run/$extra" "$dest"/; fi
+    if [ -f "$run/$extra" ]; then cp "$run/$extra" "$staging"/; fi
   done
+  mv -T "$staging" "$dest"
   echo "archived: $dest"
 done
 for study in runs/studies/*/; do

@@ -184,7 +184,10 @@ def test_ctrl_c_ends_a_run_with_its_update_process_in_one_line(tmp_path):
     argv = ["train", "--algo", "rcvl", "--env", "FourRooms-15x15", "--episodes", "5000", "--out", str(out), "--quiet"]
     argv += ["--set", "protocol.update_process=true"]
     process = subprocess.Popen(
-        cli_process(argv), stderr=subprocess.PIPE, text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)
+        cli_process(argv),
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 120
     while not (out / "metrics.csv").is_file() and time.monotonic() < deadline:  # training is under way

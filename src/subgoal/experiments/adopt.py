@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import csv
 import io
+import os
+import shutil
 from dataclasses import replace
 from pathlib import Path
 
@@ -68,9 +70,15 @@ def adopt_run(source: Path, trial: Trial, test: Path, dest: Path) -> None:
     if "metrics.csv" not in tables:
         raise UsageError(f"{source} holds no metrics.csv")
     result = read_json(test)
-    dest.mkdir(parents=True, exist_ok=True)
-    save_yaml(cfg, dest / "config.yaml")
+    # Written beside the trial and renamed into place whole: a killed adoption leaves no half trial.
+    staging = dest.parent / f".{dest.name}.adopting"
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir(parents=True)
+    save_yaml(cfg, staging / "config.yaml")
     for name, text in tables.items():
-        atomic_write_text(dest / name, text)
-    atomic_write_json(dest / "adopted.json", {"source": str(source), "source_test": test.name, "episodes": n})
-    atomic_write_json(dest / "test.json", result)  # last: a trial with test.json is finished
+        atomic_write_text(staging / name, text)
+    atomic_write_json(staging / "adopted.json", {"source": str(source), "source_test": test.name, "episodes": n})
+    atomic_write_json(staging / "test.json", result)
+    if dest.exists():
+        dest.rmdir()  # empty, checked above
+    os.rename(staging, dest)

@@ -9,6 +9,8 @@ import sys
 from collections import Counter
 from pathlib import Path
 
+from subgoal.experiments.files import atomic_write_text
+
 
 def _cmd_train(args: argparse.Namespace) -> int:
     from subgoal.experiments.config import parse_set
@@ -147,10 +149,9 @@ def _cmd_report(args: argparse.Namespace) -> int:
         return 0
     if len(args.runs) == 1 and (args.runs[0] / "study.yaml").is_file():
         text = study_report(args.runs[0])
-        (args.runs[0] / "report.md").write_text(text)
+        atomic_write_text(args.runs[0] / "report.md", text)
         if args.out:
-            args.out.parent.mkdir(parents=True, exist_ok=True)
-            args.out.write_text(text)
+            atomic_write_text(args.out, text)
         print(text)
         return 0
     text = table(args.runs, args.test_file)
@@ -211,7 +212,7 @@ def _run_study(study, out: Path, args) -> int:
         trials, out, backend=args.backend, workers=args.workers, address=args.address, on_result=progress
     )
     text = study_report(out)
-    (out / "report.md").write_text(text)
+    atomic_write_text(out / "report.md", text)
     print(text)
     failed = [r for r in records if r["status"] == "failed"]
     busy = [r for r in records if r["status"] == "busy"]

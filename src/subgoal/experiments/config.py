@@ -260,7 +260,10 @@ def safe_yaml(text: str, source: str) -> Any:
     and mappings with a key given twice."""
     if len(text) > MAX_YAML_BYTES:
         raise UsageError(f"{source} is larger than {MAX_YAML_BYTES} bytes")
-    loader = _StrictLoader(text)
+    try:
+        loader = _StrictLoader(text)
+    except yaml.YAMLError as exc:  # characters YAML does not allow at all
+        raise UsageError(f"{source} is not valid YAML ({exc.__class__.__name__})") from None
     try:
         node = loader.get_single_node()
         if node is None:

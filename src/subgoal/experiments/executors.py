@@ -18,8 +18,9 @@ from dataclasses import asdict
 from pathlib import Path
 
 from subgoal.errors import UsageError
+from subgoal.experiments.files import atomic_write_text
 from subgoal.experiments.study import Trial
-from subgoal.processes import die_with_parent
+from subgoal.processes import descendants, die_with_parent, reap_when_gone
 
 BACKENDS = ("local", "ray")
 
@@ -42,6 +43,29 @@ def agent_differences(run_dir: Path, config) -> list[str]:
     return [
         f"{k}: {ran.get(k)} -> {today.get(k)}" for k in sorted(ran.keys() | today.keys()) if ran.get(k) != today.get(k)
     ]
+
+
+def foreign_run(run_dir: Path, trial: Trial) -> str | None:
+    """Why a trial's directory holds a run that is not this trial's, or None. A finished run must be
+    of the trial's algorithm, world and seed (the report marks one trained under older defaults); an
+    unfinished one is resumed only if it is exactly the trial's configuration."""
+    from subgoal.experiments.rundir import is_run_dir
+    from subgoal.experiments.setup import load_run_config
+
+    if not is_run_dir(run_dir):
+        return None
+    ran, config = load_run_config(run_dir), trial.config()
+    for key in ("algo", "env", "seed"):
+        if getattr(ran, key) != getattr(config, key):
+            return f"its directory holds a run of {key}={getattr(ran, key)!r}, not {getattr(config, key)!r}"
+    if (run_dir / "test.json").is_file():
+        return None
+    differs = agent_differences(run_dir, config)
+    if ran.protocol.episodes != config.protocol.episodes:
+        differs.append(f"protocol.episodes: {ran.protocol.episodes} -> {config.protocol.episodes}")
+    if differs:
+        return f"its unfinished run has another configuration ({'; '.join(differs[:3])}); move it away to retrain"
+    return None
 
 
 def trial_state(study_dir: Path, trial: Trial) -> dict:
@@ -107,7 +131,7 @@ def run_trial(spec: dict, out: str) -> dict:
         return {"name": trial.name, "status": "busy", "error": str(exc)}
     except Exception as exc:  # isolate the failure; the study goes on
         path.mkdir(parents=True, exist_ok=True)
-        (path / "error.txt").write_text(traceback.format_exc())
+        atomic_write_text(path / "error.txt", traceback.format_exc())  # replaces a planted link, never follows it
         return {"name": trial.name, "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
 
 
@@ -123,9 +147,15 @@ def run_trials(
     if backend not in BACKENDS:
         raise UsageError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
     study_dir = Path(study_dir).resolve()
-    jobs = [(asdict(t), str(trial_dir(study_dir, t))) for t in trials]
-    done = [{"name": t.name, "status": "skipped"} for t in trials if (trial_dir(study_dir, t) / "test.json").is_file()]
-    pending = [j for j, t in zip(jobs, trials) if not (trial_dir(study_dir, t) / "test.json").is_file()]
+    done, pending = [], []
+    for trial in trials:
+        path = trial_dir(study_dir, trial)
+        if foreign := foreign_run(path, trial):
+            done.append({"name": trial.name, "status": "failed", "error": foreign})
+        elif (path / "test.json").is_file():
+            done.append({"name": trial.name, "status": "skipped"})
+        else:
+            pending.append((asdict(trial), str(path)))
     for record in done:
         on_result and on_result(record)
     if not pending:
@@ -181,11 +211,15 @@ def _run_ray(jobs, workers, address, on_result) -> list[dict]:
     except ImportError:
         raise UsageError("the ray backend needs Ray: pip install 'subgoal[studies]'") from None
     started_here = not ray.is_initialized()
+    watchdog = None
     if started_here:
         if address:
             ray.init(address=address, log_to_driver=False)
-        else:  # a local Ray instance on this machine
+        else:  # a local Ray instance on this machine, gone with the study however the study ends
+            before = descendants(os.getpid())
             ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            services = {pid: start for pid, start in descendants(os.getpid()).items() if pid not in before}
+            watchdog = reap_when_gone(os.getpid(), services)
     remote = ray.remote(num_cpus=1, max_retries=0)(run_trial)
     refs = [remote.remote(spec, out) for spec, out in jobs]
     results = []
@@ -198,4 +232,7 @@ def _run_ray(jobs, workers, address, on_result) -> list[dict]:
     finally:
         if started_here:
             ray.shutdown()
+        if watchdog is not None:
+            watchdog.terminate()
+            watchdog.wait()
     return results

@@ -4,6 +4,7 @@ and reads that name the file in one line when it is unreadable or not what it sh
 from __future__ import annotations
 
 import csv
+import errno
 import io
 import json
 import os
@@ -50,6 +51,18 @@ def temporary_target(name: str) -> str | None:
 def read_text(path: Path, what: str = "file", limit: int = RESULT_BYTES) -> str:
     """A text file's content; an unreadable, oversized, non-regular or non-UTF-8 file is one line naming it."""
     return read_bounded_text(path, limit, what)
+
+
+def append_text(path: Path, text: str) -> None:
+    """Append to a file of the run; a symbolic link planted in its place is refused, never followed."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_NOFOLLOW)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise UsageError(f"{str(path)!r} is a symbolic link; a run writes only its own files") from None
+        raise
+    with os.fdopen(fd, "a", newline="") as fh:
+        fh.write(text)
 
 
 def atomic_write_text(path: Path, text: str) -> None:

@@ -7,6 +7,7 @@ ends, so a killed run never leaves a lock behind that blocks its resume.
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import fnmatch
 import json
@@ -116,7 +117,12 @@ class RunLock:
     def __init__(self, out: Path):
         self._fd: int | None = None
         self.path = Path(out) / LOCK
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+        except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                raise UsageError(f"{str(self.path)!r} is a symbolic link; a run writes only its own files") from None
+            raise
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

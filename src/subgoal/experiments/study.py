@@ -27,6 +27,7 @@ before anything runs.
 from __future__ import annotations
 
 import itertools
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -53,6 +54,10 @@ STUDY_KEYS = {
     "conclusion",
     "claims",
 }
+
+
+# A study's name is its folder's name under runs/studies: one path component, nothing that climbs out.
+STUDY_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
 
 
 @dataclass(frozen=True)
@@ -142,6 +147,11 @@ def parse_study(spec: dict, source: str = "study") -> Study:
     for key in ("name", "algos", "envs"):
         if key not in spec:
             raise UsageError(f"{source}: the study needs {key!r}")
+    name = spec["name"]
+    if not isinstance(name, str) or not STUDY_NAME.fullmatch(name) or name in (".", ".."):
+        raise UsageError(
+            f"{source}: the study's name must be one folder name of letters, digits, '.', '_' and '-', got {name!r}"
+        )
     algos, envs = spec["algos"], spec["envs"]
     if not isinstance(algos, list) or not algos or not isinstance(envs, list) or not envs:
         raise UsageError(f"{source}: 'algos' and 'envs' must be non-empty lists (an empty grid runs nothing)")
@@ -194,6 +204,7 @@ def parse_study(spec: dict, source: str = "study") -> Study:
                     point=tuple(point),
                 )
             )
+    _refuse_colliding_names(trials, source)
     for trial in trials:  # refuse a bad configuration before any trial runs
         try:
             trial.config()
@@ -209,6 +220,23 @@ def parse_study(spec: dict, source: str = "study") -> Study:
         )
     claims = parse_claims(spec.get("claims"), conditions, source)
     return Study(spec["name"], spec.get("description", ""), trials, thesis, spec, claims)
+
+
+def _refuse_colliding_names(trials: list[Trial], source: str) -> None:
+    """Trial names are folders: two trials of one name would share one run (the second never trained,
+    the report counting one run twice)."""
+    seen: dict[str, Trial] = {}
+    for trial in trials:
+        other = seen.setdefault(trial.name, trial)
+        if other is not trial:
+            what = (
+                f"{other.env} and {trial.env}"
+                if other.env != trial.env
+                else f"{dict(other.point)} and {dict(trial.point)}"
+                if other.point != trial.point
+                else "a grid point given twice"
+            )
+            raise UsageError(f"{source}: two trials would be named {trial.name} ({what}); make their names differ")
 
 
 def load_study(path: str | Path) -> Study:

@@ -31,6 +31,7 @@ from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint, s
 from subgoal.experiments.config import TrainConfig, check_seed, save_yaml
 from subgoal.experiments.evaluation import EVAL_STREAM, TEST_STREAM, evaluate
 from subgoal.experiments.files import (
+    append_text,
     atomic_write_bytes,
     atomic_write_json,
     atomic_write_text,
@@ -357,17 +358,15 @@ class Trainer:
         )
         self._window_success.clear()
         self._window_loss.clear()
-        with (self.out / "metrics.csv").open("a", newline="") as fh:
-            csv.DictWriter(fh, fieldnames=METRIC_COLUMNS).writerow({k: _fmt(row[k]) for k in METRIC_COLUMNS})
+        append_text(self.out / "metrics.csv", _csv_row(METRIC_COLUMNS, {k: _fmt(row[k]) for k in METRIC_COLUMNS}))
         for key in METRIC_COLUMNS[3:]:
             if not math.isnan(row[key]):
                 writer.add_scalar(f"eval/{key}", row[key], self.episode)
         diagnostics = self.algo.diagnostics()
         for key, value in diagnostics.items():
             writer.add_scalar(f"train/{key}", value, self.episode)
-        with (self.out / DIAGNOSTICS_FILE).open("a", newline="") as fh:
-            row_out = {"episode": self.episode, **{k: _fmt(v) for k, v in diagnostics.items()}}
-            csv.DictWriter(fh, fieldnames=["episode", *sorted(diagnostics)]).writerow(row_out)
+        row_out = {"episode": self.episode, **{k: _fmt(v) for k, v in diagnostics.items()}}
+        append_text(self.out / DIAGNOSTICS_FILE, _csv_row(["episode", *sorted(diagnostics)], row_out))
         return row
 
     def final_test(self, episodes: int | None = None, seed: int | None = None, write: bool = True) -> dict:
@@ -448,6 +447,12 @@ def _finite(state) -> bool:
     return True
 
 
+def _csv_row(columns: list[str], row: dict) -> str:
+    buf = io.StringIO()
+    csv.DictWriter(buf, fieldnames=columns).writerow(row)
+    return buf.getvalue()
+
+
 def _fmt(value) -> str:
     if isinstance(value, float):
         return "" if math.isnan(value) else f"{value:.6g}"
@@ -462,12 +467,53 @@ class _NullWriter:
         pass
 
 
+class _TensorBoard:
+    """TensorBoard's writer, failing in one line that names its folder.
+
+    Its writes happen on a thread of its own; a failed write (a full disk) is raised again in the
+    training thread at the next call, so the thread's own traceback is not printed."""
+
+    def __init__(self, out: Path, purge_step: int):
+        from torch.utils.tensorboard import SummaryWriter
+
+        _quiet_tensorboard_threads()
+        self._out = out
+        self._writer = self._call(SummaryWriter, log_dir=str(out), purge_step=purge_step or None)
+
+    def _call(self, method, *args, **kwargs):
+        try:
+            return (getattr(self._writer, method) if isinstance(method, str) else method)(*args, **kwargs)
+        except OSError as exc:
+            why = f"cannot write TensorBoard events: {exc.strerror or exc}"
+            raise OSError(exc.errno, why, str(self._out)) from None
+
+    def add_scalar(self, *args, **kwargs) -> None:
+        self._call("add_scalar", *args, **kwargs)
+
+    def close(self) -> None:
+        self._call("close")
+
+
+def _quiet_tensorboard_threads() -> None:
+    import threading
+
+    previous = threading.excepthook
+    if getattr(previous, "subgoal_quiet", False):
+        return
+
+    def hook(args) -> None:
+        if type(args.thread).__name__ != "_AsyncWriterThread":
+            previous(args)
+
+    hook.subgoal_quiet = True
+    threading.excepthook = hook
+
+
 def _tensorboard(out: Path, purge_step: int):
     try:
-        from torch.utils.tensorboard import SummaryWriter
+        return _TensorBoard(out, purge_step)
     except ImportError:  # tensorboard is a declared dependency; degrade rather than lose a run
         return _NullWriter()
-    return SummaryWriter(log_dir=str(out), purge_step=purge_step or None)
 
 
 def _progress(total: int, initial: int, cfg: TrainConfig, quiet: bool):
