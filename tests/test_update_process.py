@@ -154,8 +154,8 @@ def test_a_reply_still_owed_is_taken_before_the_next_request():
 
 UNGUARDED_SCRIPT = """
 import subgoal
-run = subgoal.train("rcvl", "FourRooms-5x5", episodes=50, out="run", protocol={{"update_process": {update}, "eval_every": 25,
-                    "eval_episodes": 5, "test_episodes": 10, "checkpoint_every": 25}})
+protocol = {{"update_process": {update}, "eval_every": 25, "eval_episodes": 5, "test_episodes": 10}}
+run = subgoal.train("rcvl", "FourRooms-5x5", episodes=50, out="run", protocol={{**protocol, "checkpoint_every": 25}})
 print("success", run.test["success_rate"], run.config.protocol.update_process)
 """
 
@@ -175,7 +175,6 @@ def test_an_unguarded_script_trains_with_the_update_process(tmp_path):
 def test_ctrl_c_ends_a_run_with_its_update_process_in_one_line(tmp_path):
     import signal
     import subprocess
-    import sys
     import time
 
     from helpers import cli_process
