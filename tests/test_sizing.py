@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.sparse.csgraph import shortest_path
 
+from subgoal.algorithms.rcvl import RCVL
 from subgoal.experiments.setup import resolve_config
 from subgoal.experiments.sizing import sized_defaults
 from subgoal.worlds import N_DIRS, World, resolve_layout
@@ -35,7 +36,7 @@ def test_the_sweeps_find_the_longest_path(name):
 
 def test_worlds_up_to_the_thesis_size_keep_every_default():
     for name in ("FourRooms-15x15", "Empty-15x15", "FourRooms-10x10", "Empty-5x5"):
-        assert sized_defaults(resolve_layout(name), "rcvl", hierarchical=True) == {}
+        assert sized_defaults(resolve_layout(name), RCVL) == {}
     cfg = resolve_config("rcvl", env="FourRooms-15x15")
     assert cfg.agent.high_horizon == 15 and cfg.protocol.max_episode_steps is None
     assert cfg.agent.test_budget_factor == 1

@@ -103,6 +103,12 @@ class Algorithm(ABC):
     def trace(self, start: int, goal: int, rng: np.random.Generator) -> Trace:
         """One greedy episode recorded step by step."""
 
+    @classmethod
+    def sized_defaults(cls, k: float) -> dict[str, Any]:
+        """The algorithm's own defaults for a world whose longest path is ``k`` (> 1) times
+        FourRooms-15x15's, as dotted keys (the size rule's shared keys are in experiments/sizing.py)."""
+        return {}
+
     def exploration(self, episode: int) -> float:
         """The exploration rate of an episode, for the logs."""
         return float("nan")

@@ -15,9 +15,10 @@ of Algorithm 4, or RCRL's list of starting states). One training episode:
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
@@ -35,6 +36,9 @@ from subgoal.learners.schedules import EpsilonConfig
 from subgoal.worlds.core import GoalMode, World
 
 SubgoalMatch = Literal["pose", "cell"]
+
+
+THESIS_HIGH_HORIZON = 15  # Table A.2
 
 
 @dataclass
@@ -97,8 +101,8 @@ class HierarchyConfig:
     test_budget_factor: int = option(1, test_time=True, legacy=1, paper=1)
     mc_variant: MCVariant = "thesis"
     high_reward: HighReward = "runs"
-    high_step_cost: float = 0.0
-    high_max_tuples: int = 0
+    high_step_cost: float = option(0.0, experimental=True)
+    high_max_tuples: int = option(0, experimental=True)
     subgoal_match: SubgoalMatch = option("pose", paper="pose")
     low_learning: bool = True
     goal_mode: GoalMode = "pose"
@@ -202,6 +206,14 @@ class HierarchicalAgent(Algorithm):
 
     hierarchical = True
     update_process = True
+
+    @classmethod
+    def sized_defaults(cls, k: float) -> dict[str, Any]:
+        """H_h proposals cover k times the path (Table A.2: 15); greedy episodes may spend twice that,
+        since a longer world's backward chains need about twice H_h at test (measured on
+        FourRooms-31x31: 0.974-0.981 test success with 33 proposals, 0.998-1.000 with 66)."""
+        return {"agent.high_horizon": math.ceil(THESIS_HIGH_HORIZON * k), "agent.test_budget_factor": 2}
+
     state_version = 2  # 2: twin critics stored as one ensemble
 
     proposer: Proposer

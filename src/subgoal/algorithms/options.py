@@ -23,7 +23,12 @@ def acts_now(mode: DecisionMode, train: bool) -> bool:
 
 
 def option(
-    default: Any, *, test_time: bool = False, legacy: Any = dataclasses.MISSING, paper: Any = dataclasses.MISSING
+    default: Any,
+    *,
+    test_time: bool = False,
+    legacy: Any = dataclasses.MISSING,
+    paper: Any = dataclasses.MISSING,
+    experimental: bool = False,
 ) -> Any:
     """A configuration field.
 
@@ -32,8 +37,10 @@ def option(
         test_time: It changes only how a trained agent decides, never what it learned.
         legacy: The value runs saved before the option existed ran with.
         paper: The value of the thesis and of the original code, where they agree and ours differs.
+        experimental: A lever that was measured and not adopted: ``--print-config`` leaves it out
+            while it keeps its default, ``--explain`` lists it apart.
     """
-    metadata: dict[str, Any] = {"test_time": test_time}
+    metadata: dict[str, Any] = {"test_time": test_time, "experimental": experimental}
     if legacy is not dataclasses.MISSING:
         metadata["legacy"] = legacy
     if paper is not dataclasses.MISSING:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -33,6 +33,18 @@ from subgoal.worlds.core import N_DIRS, World
 
 CandidateQ = Literal["min", "q1", "mean"]
 StepEstimate = Literal["low", "memory"]
+
+
+# RCVL's defaults in a world longer than FourRooms-15x15: decisions of greedy episodes, then the
+# low level's hindsight window and discount (these two change training).
+LONG_WORLD: dict[str, Any] = {
+    "agent.memory_search": "test",
+    "agent.step_tiebreak_margin": 4.0,
+    "agent.retry_loops": True,
+    "agent.low_break_loops": True,
+    "agent.her.window": 16,
+    "agent.low.gamma": 0.98,
+}
 
 
 @dataclass
@@ -121,7 +133,7 @@ class RCVLConfig(HierarchyConfig):
     exclude_stack: bool = option(True, test_time=True, legacy=False, paper=False)
     step_tiebreak: DecisionMode = option("test", test_time=True, legacy="never", paper="never")
     step_tiebreak_margin: float = option(1.0, test_time=True)
-    step_estimate: StepEstimate = option("low", test_time=True, legacy="low")
+    step_estimate: StepEstimate = option("low", test_time=True, legacy="low", experimental=True)
     memory_search: DecisionMode = option("never", test_time=True, legacy="never")
     value_estimation: bool = False
     preliminary: PreliminaryConfig = field(default_factory=PreliminaryConfig)
@@ -264,6 +276,15 @@ class RCVL(HierarchicalAgent):
     """RCVL: the goal stack of Algorithm 4 with the vicinity proposer of Algorithm 6."""
 
     name = "rcvl"
+
+    @classmethod
+    def sized_defaults(cls, k: float) -> dict[str, Any]:
+        """Beside the hierarchy's: in a long world the critic cannot rank a far target's candidates
+        (greedy episodes follow the memory's closest ones, the low level's step estimates deciding),
+        a greedy episode can go round a loop, and undiscounted low-level values of far hindsight goals
+        grow without bound (docs/fidelity.md: "Long worlds"). Measured on FourRooms-31x31 and braided
+        21x21 mazes; the margin chosen on held-out draws."""
+        return {**super().sized_defaults(k), **LONG_WORLD}
 
     def __init__(self, world: World, cfg: RCVLConfig, seed: int):
         targets = functools.partial(value_estimated_targets, which=cfg.candidate_q) if cfg.value_estimation else None

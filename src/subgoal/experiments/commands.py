@@ -14,7 +14,8 @@ from subgoal.experiments.files import atomic_write_text
 
 def _cmd_train(args: argparse.Namespace) -> int:
     from subgoal.experiments.config import parse_set
-    from subgoal.experiments.setup import default_run_dir, resolve_config
+    from subgoal.experiments.setup import default_run_dir, resolve_config, sized_keys
+    from subgoal.experiments.sizing import describe_sizing
     from subgoal.experiments.trainer import Trainer
 
     if args.resume is not None:
@@ -31,6 +32,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
                 ("--set", args.set),
                 ("--overwrite", args.overwrite or None),
                 ("--print-config", args.print_config or None),
+                ("--explain", args.explain or None),
             )
             if value is not None
         ]
@@ -57,15 +59,23 @@ def _cmd_train(args: argparse.Namespace) -> int:
             episodes=args.episodes,
             alone=True,
         )
+        sized = sized_keys(cfg, args.preset or "default")
+        if args.explain:
+            from subgoal.experiments.explain import explain
+
+            print(explain(cfg, sized), end="")
+            return 0
         if args.print_config:
             import yaml
 
-            from subgoal.experiments.config import to_dict
+            from subgoal.experiments.explain import printable
 
-            print(yaml.safe_dump(to_dict(cfg), sort_keys=False), end="")
+            print(yaml.safe_dump(printable(cfg), sort_keys=False), end="")
             return 0
         out = args.out or default_run_dir(cfg)
         trainer = Trainer.create(cfg, out, overwrite=args.overwrite, quiet=args.quiet)
+        if line := describe_sizing(trainer.world.layout, cfg, sized):
+            print(f"subgoal train: {line}", file=sys.stderr)
     try:
         result = trainer.train()
     except KeyboardInterrupt:
@@ -330,6 +340,9 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace a run already in --out")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--print-config", action="store_true", help="print the resolved configuration (every key) and exit")
+    p.add_argument(
+        "--explain", action="store_true", help="print every key with its value, meaning and source, and exit"
+    )
     p.set_defaults(func=_cmd_train)
 
     p = sub.add_parser("eval", help="test a trained run (greedy episodes)")

@@ -77,7 +77,15 @@ class ProtocolConfig:
 
 @dataclass
 class TrainConfig:
-    """Everything that determines a run. Saved as the run's ``config.yaml``."""
+    """Everything that determines a run. Saved as the run's ``config.yaml``.
+
+    Attributes:
+        algo: The algorithm's name (``subgoal train --algo``).
+        env: The world: a name, a Gymnasium id or a map file.
+        seed: The one seed of the run: world draws, exploration, replay sampling, torch.
+        protocol: Training length and the evaluation protocol.
+        agent: The algorithm's own configuration.
+    """
 
     algo: str
     env: str = "FourRooms-15x15"
@@ -189,6 +197,14 @@ def apply(obj, updates: dict, prefix: str = "") -> None:
             apply(current, value, f"{full}.")
         else:
             setattr(obj, key, _coerce(value, hints[key], full))
+
+
+def dotted_get(cfg: Any, dotted: str) -> Any:
+    """The value of a dotted key (``agent.low.gamma``) of a config, or None where it has no such key."""
+    node = cfg
+    for part in dotted.split("."):
+        node = getattr(node, part, None)
+    return node
 
 
 def dotted_to_nested(pairs: dict[str, Any]) -> dict:

@@ -113,9 +113,14 @@ def panel_figure(groups: dict[str, dict[str, list[dict]]], out: Path) -> Path:
     runs = [m for by_condition in groups.values() for members in by_condition.values() for m in members]
     shown = [(k, label) for k, label in PANEL_CURVES if any(np.isfinite(m.get(k, [np.nan])).any() for m in runs)]
     rng = np.random.default_rng(0)
-    conditions = sorted({c for by_condition in groups.values() for c in by_condition})
-    palette = plt.get_cmap("tab10" if len(conditions) <= 10 else "tab20")
-    colour = {c: palette(i % palette.N) for i, c in enumerate(conditions)}  # one colour a condition, every panel
+
+    # One colour a condition without its world, so an algorithm keeps its colour in every panel.
+    def hue(env: str, condition: str) -> str:
+        return condition.replace(f"-{Path(env).stem}", "", 1)
+
+    hues = sorted({hue(env, c) for env, by_condition in groups.items() for c in by_condition})
+    palette = plt.get_cmap("tab10" if len(hues) <= 10 else "tab20")
+    colour_of = {h: palette(i % palette.N) for i, h in enumerate(hues)}
     rows = [(env, x) for env in sorted(groups) for x in X_AXES[:2]]
     fig, axes = plt.subplots(len(rows), len(shown), figsize=(4.6 * len(shown), 3.4 * len(rows)), squeeze=False)
     for axes_row, (env, (x_key, x_label)) in zip(axes, rows):
@@ -126,8 +131,9 @@ def panel_figure(groups: dict[str, dict[str, list[dict]]], out: Path) -> Path:
                     continue
                 grid = np.linspace(max(c[x_key][0] for c in curves), min(c[x_key][-1] for c in curves), 200)
                 mean, lo, hi = bootstrap_band(np.stack([np.interp(grid, c[x_key], c[y_key]) for c in curves]), rng)
-                ax.plot(grid, mean, color=colour[condition], label=f"{condition} (n={len(curves)})")
-                ax.fill_between(grid, lo, hi, color=colour[condition], alpha=0.2, linewidth=0)
+                colour = colour_of[hue(env, condition)]
+                ax.plot(grid, mean, color=colour, label=f"{condition} (n={len(curves)})")
+                ax.fill_between(grid, lo, hi, color=colour, alpha=0.2, linewidth=0)
             ax.set_title(Path(env).stem, fontsize=9)
             ax.set_xlabel(x_label)
             ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))

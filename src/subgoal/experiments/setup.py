@@ -73,11 +73,7 @@ def resolve_config(
         return cfg
 
     cfg = layered({})
-    derived = (
-        {}
-        if preset in UNSIZED_PRESETS
-        else sized_defaults(resolve_layout(cfg.env), entry.cls.name, entry.cls.hierarchical)
-    )
+    derived = {} if preset in UNSIZED_PRESETS else sized_defaults(resolve_layout(cfg.env), entry.cls)
     if alone:
         derived |= machine_defaults(cfg, entry.cls.hierarchical)
     if derived:  # the world and device are known only once everything is read: read it again over them
@@ -88,6 +84,13 @@ def resolve_config(
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     return cfg
+
+
+def sized_keys(cfg: TrainConfig, preset: str) -> dict[str, Any]:
+    """The keys the size rule gives a resolved configuration's algorithm in its world (before overrides)."""
+    if preset in UNSIZED_PRESETS:
+        return {}
+    return sized_defaults(resolve_layout(cfg.env), algorithm_entry(cfg.algo).cls)
 
 
 def default_run_dir(cfg: TrainConfig) -> Path:

@@ -11,7 +11,7 @@ runs; V and the entropy term shape only the actor.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -73,7 +73,7 @@ class SACConfig:
     batch_size: int = 256
     updates_per_episode: int = 5
     policy_every: int = 1
-    expectile: float = 0.5
+    expectile: float = field(default=0.5, metadata={"experimental": True})  # measured, not adopted
     device: str = "cpu"
 
     def validate(self, prefix: str = "high.") -> None:

@@ -9,8 +9,13 @@ from dataclasses import dataclass
 class EpsilonConfig:
     """eps(i) = eps_min + (eps_max - eps_min) * decay**i, i the 0-based episode.
 
-    Defaults: the original code (original-code.md §2.0), which Table A.3 words
-    as "decay 0.65 to 0.1": eps(0) = 0.65, eps(5000) = 0.127, eps(10000) = 0.101.
+    Defaults: the original code, which Table A.3 words as "decay 0.65 to 0.1":
+    eps(0) = 0.65, eps(5000) = 0.127, eps(10000) = 0.101.
+
+    Attributes:
+        eps_max: The first episode's exploration rate (Table A.3: 0.65).
+        eps_min: The rate it decays to (Table A.3: 0.1).
+        decay: The factor per episode (the original code: 0.9994).
     """
 
     eps_max: float = 0.65
