@@ -21,8 +21,8 @@ import torch
 
 from subgoal.algorithms import build_algorithm
 from subgoal.experiments.files import read_json
+from subgoal.experiments.runs.trainer import make_world
 from subgoal.experiments.setup import resolve_config
-from subgoal.experiments.trainer import make_world
 
 
 def acquisition(samples: int, env: str, seed: int, extra: dict) -> dict:

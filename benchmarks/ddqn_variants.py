@@ -16,8 +16,8 @@ import statistics
 from pathlib import Path
 
 from subgoal.experiments.config import parse_set
+from subgoal.experiments.runs.trainer import Trainer
 from subgoal.experiments.setup import resolve_config
-from subgoal.experiments.trainer import Trainer
 
 VARIANTS = {
     "128x4 raw": ["agent.q.hidden=[128,128,128,128]", "agent.q.encoding=raw"],

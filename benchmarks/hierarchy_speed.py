@@ -28,8 +28,8 @@ import torch
 from train_speed import macs, matmul_gflops  # this folder: the scripts run as files
 
 from subgoal.algorithms import build_algorithm
+from subgoal.experiments.runs.trainer import make_world
 from subgoal.experiments.setup import resolve_config
-from subgoal.experiments.trainer import make_world
 
 
 def update_flops(algo) -> tuple[float, float]:

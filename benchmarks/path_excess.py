@@ -47,10 +47,10 @@ from pathlib import Path
 
 import numpy as np
 
-from subgoal.experiments.checkpoint import latest_checkpoint
 from subgoal.experiments.config import apply, parse_set
-from subgoal.experiments.evaluation import TEST_STREAM
-from subgoal.experiments.trainer import Trainer
+from subgoal.experiments.runs.checkpoint import latest_checkpoint
+from subgoal.experiments.runs.evaluation import TEST_STREAM
+from subgoal.experiments.runs.trainer import Trainer
 
 PARTS = ("low", "high", "memory")
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from subgoal.experiments.trainer import Trainer
+from subgoal.experiments.runs.trainer import Trainer
 
 COLUMNS = ["success_rate", "steps_over_optimal", "subgoals_per_episode", "fail_proposals", "fail_stuck", "fail_timeout"]
 

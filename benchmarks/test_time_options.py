@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from subgoal.experiments.config import apply
-from subgoal.experiments.trainer import Trainer
+from subgoal.experiments.runs.trainer import Trainer
 
 LADDER = [
     (

@@ -23,9 +23,9 @@ from pathlib import Path
 
 from subgoal.experiments.config import parse_set
 from subgoal.experiments.files import read_json
-from subgoal.experiments.report import machine
+from subgoal.experiments.machine import machine
+from subgoal.experiments.runs.trainer import Trainer
 from subgoal.experiments.setup import resolve_config
-from subgoal.experiments.trainer import Trainer
 
 
 @dataclass(frozen=True)

@@ -19,8 +19,8 @@ import time
 import torch
 
 from subgoal.algorithms import build_algorithm
+from subgoal.experiments.runs.trainer import make_world
 from subgoal.experiments.setup import resolve_config
-from subgoal.experiments.trainer import make_world
 from subgoal.learners.networks import EnsembleMLP
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import yaml
 
-from subgoal.experiments.report import machine
+from subgoal.experiments.machine import machine
 from subgoal.worlds import World, resolve_layout
 
 # The run in this child process, then its own peak resident memory (kB) on stderr's last line.

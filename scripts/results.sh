@@ -23,7 +23,7 @@ OUT=docs/results.md
   echo "Each development study and hyper-parameter search of thesis §5.2-5.3 (\`--preset thesis\`, FourRooms-15x15,"
   echo "25k episodes, 3 seeds a condition), its conclusion as claims (the study files' \`claims\`): the difference"
   echo "of the means over seeds, a − b, with a 95% bootstrap interval, and a verdict: holds / does not hold / within"
-  echo "noise (src/subgoal/experiments/claims.py). A claim waits until two trials of each of its conditions have"
+  echo "noise (src/subgoal/experiments/studies/claims.py). A claim waits until two trials of each of its conditions have"
   echo "finished. The studies' sections below have the tables, the thesis's figures and the curves."
   echo
   started=(); waiting=()

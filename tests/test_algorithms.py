@@ -8,9 +8,9 @@ import pytest
 from helpers import metrics_without_wall, outcome, stop_at, train
 
 from subgoal.cli import main
-from subgoal.experiments.plots import read_metrics
+from subgoal.experiments.reports.plots import read_metrics
+from subgoal.experiments.runs.trainer import Trainer
 from subgoal.experiments.setup import resolve_config
-from subgoal.experiments.trainer import Trainer
 
 
 def test_lrgp_learns_empty_5x5(tmp_path):

@@ -19,7 +19,7 @@ from helpers import train, train_argv
 
 from subgoal.cli import main
 from subgoal.errors import UsageError
-from subgoal.experiments.study import load_study, parse_study
+from subgoal.experiments.studies.spec import load_study, parse_study
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -260,8 +260,8 @@ def test_run_files_are_never_written_through_a_planted_link(tmp_path, capsys):
 
 
 def test_a_failing_trial_replaces_a_planted_error_link(tmp_path, monkeypatch):
-    from subgoal.experiments.executors import run_trial, trial_dir
-    from subgoal.experiments.study import load_study
+    from subgoal.experiments.studies.executors import run_trial, trial_dir
+    from subgoal.experiments.studies.spec import load_study
 
     study = load_study(study_file(tmp_path))
     trial = study.trials[0]
@@ -274,7 +274,7 @@ def test_a_failing_trial_replaces_a_planted_error_link(tmp_path, monkeypatch):
     def fail(*args, **kwargs):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr("subgoal.experiments.trainer.Trainer.create", fail)
+    monkeypatch.setattr("subgoal.experiments.runs.trainer.Trainer.create", fail)
     from dataclasses import asdict
 
     assert run_trial(asdict(trial), str(path))["status"] == "failed"

@@ -16,8 +16,8 @@ import pytest
 from helpers import cli_process, metrics_without_wall, train, train_argv
 
 from subgoal.cli import main
-from subgoal.experiments.checkpoint import latest_checkpoint
-from subgoal.experiments.rundir import RunBusyError, RunLock
+from subgoal.experiments.runs.checkpoint import latest_checkpoint
+from subgoal.experiments.runs.rundir import RunBusyError, RunLock
 
 EPISODES = 150
 

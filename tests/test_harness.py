@@ -13,10 +13,10 @@ from helpers import FAST, cli_process, metrics_without_wall, outcome, train, tra
 
 from subgoal.cli import main
 from subgoal.errors import CheckpointError, UsageError
-from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint
 from subgoal.experiments.config import parse_set
+from subgoal.experiments.runs.checkpoint import latest_checkpoint, load_checkpoint
+from subgoal.experiments.runs.trainer import RESULT_KEYS, Trainer
 from subgoal.experiments.setup import resolve_config
-from subgoal.experiments.trainer import RESULT_KEYS, Trainer
 
 
 def test_config_resolution_order_and_saved_config(tmp_path):

@@ -67,3 +67,25 @@ def test_no_import_cycle():
         if node not in state:
             visit(node, [node])
     assert cycles == []
+
+
+# Inside the experiments layer: its shared base (configuration, files, the machine) -> one run ->
+# studies of runs -> reports read from both -> the commands.
+EXPERIMENTS = ["base", "runs", "studies", "reports", "commands"]
+
+
+def experiments_part(module: str) -> int:
+    parts = module.split(".")
+    if parts[:2] != ["subgoal", "experiments"] or len(parts) < 3:
+        return -1
+    return EXPERIMENTS.index(parts[2]) if parts[2] in EXPERIMENTS else 0
+
+
+def test_the_experiments_layer_runs_studies_reports_in_order():
+    upward = [
+        (a, b)
+        for a, targets in imports().items()
+        for b in targets
+        if experiments_part(a) >= 0 and experiments_part(b) > experiments_part(a)
+    ]
+    assert upward == []

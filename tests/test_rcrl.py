@@ -6,8 +6,8 @@ import pytest
 from test_hierarchy import OptimalLow
 
 from subgoal.algorithms.rcrl import RCRL, RCRLConfig
-from subgoal.experiments.paths import moved_by_hand
-from subgoal.experiments.trainer import Trainer
+from subgoal.experiments.reports.paths import moved_by_hand
+from subgoal.experiments.runs.trainer import Trainer
 from subgoal.worlds import World, resolve_layout
 
 

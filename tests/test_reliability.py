@@ -15,12 +15,12 @@ from helpers import FAST, metrics_without_wall, stop_at, train, train_argv
 
 from subgoal.cli import main
 from subgoal.errors import CheckpointError, TrainingDiverged, UsageError
-from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint
 from subgoal.experiments.config import load_yaml, parse_set
-from subgoal.experiments.report import sample_efficiency
+from subgoal.experiments.reports.tables import sample_efficiency
+from subgoal.experiments.runs.checkpoint import latest_checkpoint, load_checkpoint
+from subgoal.experiments.runs.trainer import METRIC_COLUMNS, Trainer
 from subgoal.experiments.setup import resolve_config
-from subgoal.experiments.study import parse_study
-from subgoal.experiments.trainer import METRIC_COLUMNS, Trainer
+from subgoal.experiments.studies.spec import parse_study
 from subgoal.worlds import GridEnv, Oracle, World, resolve_layout
 
 

@@ -12,13 +12,13 @@ from helpers import metrics_without_wall, outcome
 
 from subgoal.cli import main
 from subgoal.errors import UsageError
-from subgoal.experiments.claims import Claim, difference_interval, judge
-from subgoal.experiments.executors import run_trials, trial_dir
 from subgoal.experiments.files import read_json
-from subgoal.experiments.report import machine
-from subgoal.experiments.rundir import RunLock
-from subgoal.experiments.study import load_study, parse_study
-from subgoal.experiments.study_report import improvement_probabilities, interval_estimates, study_report
+from subgoal.experiments.machine import machine
+from subgoal.experiments.reports.study_report import improvement_probabilities, interval_estimates, study_report
+from subgoal.experiments.runs.rundir import RunLock
+from subgoal.experiments.studies.claims import Claim, difference_interval, judge
+from subgoal.experiments.studies.executors import run_trials, trial_dir
+from subgoal.experiments.studies.spec import load_study, parse_study
 
 TINY = {
     "name": "tiny",
@@ -241,7 +241,7 @@ def test_unknown_backend_is_refused(tmp_path):
 
 
 def test_sample_efficiency_on_a_fixed_curve(tmp_path):
-    from subgoal.experiments.report import sample_efficiency
+    from subgoal.experiments.reports.tables import sample_efficiency
 
     rows = [(50, 0.2), (100, 0.92), (150, 0.96), (200, 0.9), (250, 0.95), (300, 1.0)]
     (tmp_path / "metrics.csv").write_text("episode,success_rate\n" + "".join(f"{e},{s}\n" for e, s in rows))
@@ -360,8 +360,8 @@ def test_a_report_names_its_directory_when_it_is_not_the_study_name(tmp_path):
 
 
 def test_three_seeds_are_shown_as_their_range_not_as_an_interval():
-    from subgoal.experiments.report import _cell
-    from subgoal.experiments.study_report import _fmt
+    from subgoal.experiments.reports.study_report import _fmt
+    from subgoal.experiments.reports.tables import _cell
 
     three = [0.344, 0.622, 0.463]
     assert _cell(three, np.random.default_rng(0)) == "0.476 (3 seeds: 0.344–0.622)"

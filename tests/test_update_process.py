@@ -13,9 +13,9 @@ from helpers import metrics_without_wall, outcome, train
 from subgoal.algorithms import build_algorithm
 from subgoal.cli import main
 from subgoal.errors import UpdateProcessError
-from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint
+from subgoal.experiments.runs.checkpoint import latest_checkpoint, load_checkpoint
+from subgoal.experiments.runs.trainer import identity, make_world
 from subgoal.experiments.setup import resolve_config
-from subgoal.experiments.trainer import identity, make_world
 
 
 def _leaves(tree, prefix=""):

@@ -67,8 +67,8 @@ def train(
         overwrite: Replace a subgoal run already in ``out``.
         **overrides: Configuration keys, dotted (``**{"agent.radius": 2}``) or nested (``agent={...}``).
     """
+    from subgoal.experiments.runs.trainer import Trainer
     from subgoal.experiments.setup import default_run_dir, resolve_config
-    from subgoal.experiments.trainer import Trainer
 
     cfg = resolve_config(
         algo,
@@ -99,7 +99,7 @@ class Run:
     """
 
     def __init__(self, path: Path):
-        from subgoal.experiments.trainer import Trainer
+        from subgoal.experiments.runs.trainer import Trainer
 
         self.path = Path(path)
         self._trainer = Trainer.load(self.path, quiet=True)

@@ -39,7 +39,7 @@ def _cmd_oracle(args: argparse.Namespace) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from subgoal.experiments.pictures import render_target
+    from subgoal.experiments.reports.pictures import render_target
 
     for path in render_target(args.target, out=args.out, episodes=args.episodes, seed=args.seed):
         print(f"wrote {path}")

@@ -14,9 +14,9 @@ from subgoal.experiments.files import atomic_write_text
 
 def _cmd_train(args: argparse.Namespace) -> int:
     from subgoal.experiments.config import parse_set
+    from subgoal.experiments.runs.trainer import Trainer
     from subgoal.experiments.setup import default_run_dir, resolve_config, sized_keys
     from subgoal.experiments.sizing import describe_sizing
-    from subgoal.experiments.trainer import Trainer
 
     if args.resume is not None:
         given = [
@@ -87,7 +87,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def print_result(result: dict) -> None:
-    from subgoal.experiments.trainer import RESULT_KEYS
+    from subgoal.experiments.runs.trainer import RESULT_KEYS
 
     extra = ["subgoals_per_episode", "low_success", "fail_timeout", "fail_proposals", "fail_stuck"]
     keys = RESULT_KEYS[:-2] + extra + RESULT_KEYS[-2:]
@@ -104,7 +104,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from subgoal.errors import UsageError
     from subgoal.experiments.config import apply, parse_set
     from subgoal.experiments.files import atomic_write_json
-    from subgoal.experiments.trainer import Trainer
+    from subgoal.experiments.runs.trainer import Trainer
 
     options = parse_set(args.set or [])
     if args.episodes <= 0:
@@ -135,7 +135,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from subgoal.experiments.plots import plot_runs
+    from subgoal.experiments.reports.plots import plot_runs
 
     plot_runs(args.runs, args.out, labels=args.label)
     print(f"wrote {args.out}")
@@ -143,8 +143,9 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from subgoal.experiments.report import machine, table
-    from subgoal.experiments.study_report import study_report
+    from subgoal.experiments.machine import machine
+    from subgoal.experiments.reports.study_report import study_report
+    from subgoal.experiments.reports.tables import table
 
     if args.machine:
         print(machine())
@@ -153,7 +154,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         print("subgoal report: error: give a study directory or run directories", file=sys.stderr)
         return 2
     if args.claims:
-        from subgoal.experiments.study_report import claims_summary
+        from subgoal.experiments.reports.study_report import claims_summary
 
         print(claims_summary(args.runs), end="")
         return 0
@@ -182,7 +183,7 @@ def _selected(study, only: list[str] | None) -> list:
 def _refusal(study, out: Path, trials: list, only: list[str] | None) -> str | None:
     """Why a study command leaves ``out`` alone: no trial selected, or ``out`` holds another study."""
     from subgoal.experiments.config import load_yaml
-    from subgoal.experiments.study import same_trials
+    from subgoal.experiments.studies.spec import same_trials
 
     if not trials:
         return f"no trial of {study.name} matches {' '.join(only or [])}"
@@ -193,16 +194,16 @@ def _refusal(study, out: Path, trials: list, only: list[str] | None) -> str | No
 
 
 def _run_study(study, out: Path, args) -> int:
-    from subgoal.experiments.executors import run_trials
-    from subgoal.experiments.study import save_spec
-    from subgoal.experiments.study_report import study_report
+    from subgoal.experiments.reports.study_report import study_report
+    from subgoal.experiments.studies.executors import run_trials
+    from subgoal.experiments.studies.spec import save_spec
 
     trials = _selected(study, args.only)
     if refusal := _refusal(study, out, trials, args.only):
         print(f"subgoal study: error: {refusal}", file=sys.stderr)
         return 2
-    from subgoal.experiments.adopt import adopt_run, matching_trial
-    from subgoal.experiments.executors import trial_dir
+    from subgoal.experiments.studies.adopt import adopt_run, matching_trial
+    from subgoal.experiments.studies.executors import trial_dir
 
     adopted = [(source, *matching_trial(source, study.trials)) for source in args.adopt or []]
     out.mkdir(parents=True, exist_ok=True)
@@ -234,7 +235,7 @@ def _run_study(study, out: Path, args) -> int:
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    from subgoal.experiments.study import load_study
+    from subgoal.experiments.studies.spec import load_study
 
     study = load_study(args.file)
     out = args.out or Path("runs") / "studies" / study.name
@@ -245,7 +246,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
 def _study_status(study, out: Path, only: list[str] | None) -> int:
     """Each selected trial's state, and what is left to train; runs nothing and writes nothing."""
-    from subgoal.experiments.executors import trial_state
+    from subgoal.experiments.studies.executors import trial_state
 
     trials = _selected(study, only)
     if refusal := _refusal(study, out, trials, only):
@@ -282,7 +283,7 @@ REPRODUCE_QUICK = ("main-comparison-quick",)
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from subgoal.experiments.study import load_study
+    from subgoal.experiments.studies.spec import load_study
 
     if args.adopt:
         print("subgoal reproduce: error: --adopt is for one study: use subgoal study NAME --adopt", file=sys.stderr)

@@ -35,8 +35,8 @@ from typing import Any
 import yaml
 
 from subgoal.errors import UsageError
-from subgoal.experiments.claims import parse_claims
 from subgoal.experiments.config import TrainConfig, dotted_to_nested, load_yaml
+from subgoal.experiments.studies.claims import parse_claims
 
 STUDY_KEYS = {
     "name",
@@ -55,6 +55,8 @@ STUDY_KEYS = {
     "claims",
 }
 
+
+BUNDLED = Path(__file__).resolve().parents[2] / "studies"  # subgoal/studies/*.yaml, shipped with the package
 
 # A study's name is its folder's name under runs/studies: one path component, nothing that climbs out.
 STUDY_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
@@ -242,7 +244,7 @@ def _refuse_colliding_names(trials: list[Trial], source: str) -> None:
 def load_study(path: str | Path) -> Study:
     path = Path(path)
     if not path.is_file():
-        bundled = Path(__file__).resolve().parent.parent / "studies" / f"{path.name.removesuffix('.yaml')}.yaml"
+        bundled = BUNDLED / f"{path.name.removesuffix('.yaml')}.yaml"
         if not bundled.is_file():
             raise UsageError(f"no study file {str(path)!r} (bundled studies: {', '.join(bundled_studies())})")
         path = bundled
@@ -250,7 +252,7 @@ def load_study(path: str | Path) -> Study:
 
 
 def bundled_studies() -> list[str]:
-    folder = Path(__file__).resolve().parent.parent / "studies"
+    folder = BUNDLED
     return sorted(p.stem for p in folder.glob("*.yaml"))
 
 

@@ -27,9 +27,7 @@ from threadpoolctl import threadpool_limits
 
 from subgoal.algorithms import build_algorithm
 from subgoal.errors import CheckpointError, TrainingDiverged, UsageError
-from subgoal.experiments.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from subgoal.experiments.config import TrainConfig, check_seed, save_yaml
-from subgoal.experiments.evaluation import EVAL_STREAM, TEST_STREAM, evaluate
 from subgoal.experiments.files import (
     append_text,
     atomic_write_bytes,
@@ -39,8 +37,11 @@ from subgoal.experiments.files import (
     read_metric_rows,
     read_text,
 )
-from subgoal.experiments.report import machine
-from subgoal.experiments.rundir import (
+from subgoal.experiments.machine import machine
+from subgoal.experiments.runs.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
+from subgoal.experiments.runs.evaluation import EVAL_STREAM, TEST_STREAM, evaluate
+from subgoal.experiments.runs.logs import csv_row, fmt, progress_bar, tensorboard
+from subgoal.experiments.runs.rundir import (
     MARKER,
     RunLock,
     check_out_path,
@@ -303,8 +304,8 @@ class Trainer:
         if (self.out / "test.json").is_file():
             self.release()
             return read_json(self.out / "test.json")
-        writer = _tensorboard(self.out, purge_step=self.episode)
-        bar = _progress(p.episodes, self.episode, self.cfg, self.quiet)
+        writer = tensorboard(self.out, purge_step=self.episode)
+        bar = progress_bar(p.episodes, self.episode, self.cfg, self.quiet)
         if p.update_process:
             self.algo.start_update_process(p.torch_threads)
         try:
@@ -358,15 +359,15 @@ class Trainer:
         )
         self._window_success.clear()
         self._window_loss.clear()
-        append_text(self.out / "metrics.csv", _csv_row(METRIC_COLUMNS, {k: _fmt(row[k]) for k in METRIC_COLUMNS}))
+        append_text(self.out / "metrics.csv", csv_row(METRIC_COLUMNS, {k: fmt(row[k]) for k in METRIC_COLUMNS}))
         for key in METRIC_COLUMNS[3:]:
             if not math.isnan(row[key]):
                 writer.add_scalar(f"eval/{key}", row[key], self.episode)
         diagnostics = self.algo.diagnostics()
         for key, value in diagnostics.items():
             writer.add_scalar(f"train/{key}", value, self.episode)
-        row_out = {"episode": self.episode, **{k: _fmt(v) for k, v in diagnostics.items()}}
-        append_text(self.out / DIAGNOSTICS_FILE, _csv_row(["episode", *sorted(diagnostics)], row_out))
+        row_out = {"episode": self.episode, **{k: fmt(v) for k, v in diagnostics.items()}}
+        append_text(self.out / DIAGNOSTICS_FILE, csv_row(["episode", *sorted(diagnostics)], row_out))
         return row
 
     def final_test(self, episodes: int | None = None, seed: int | None = None, write: bool = True) -> dict:
@@ -445,85 +446,3 @@ def _finite(state) -> bool:
     if isinstance(state, list | tuple):
         return all(_finite(v) for v in state)
     return True
-
-
-def _csv_row(columns: list[str], row: dict) -> str:
-    buf = io.StringIO()
-    csv.DictWriter(buf, fieldnames=columns).writerow(row)
-    return buf.getvalue()
-
-
-def _fmt(value) -> str:
-    if isinstance(value, float):
-        return "" if math.isnan(value) else f"{value:.6g}"
-    return str(value)
-
-
-class _NullWriter:
-    def add_scalar(self, *args, **kwargs) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-class _TensorBoard:
-    """TensorBoard's writer, failing in one line that names its folder.
-
-    Its writes happen on a thread of its own; a failed write (a full disk) is raised again in the
-    training thread at the next call, so the thread's own traceback is not printed."""
-
-    def __init__(self, out: Path, purge_step: int):
-        from torch.utils.tensorboard import SummaryWriter
-
-        _quiet_tensorboard_threads()
-        self._out = out
-        self._writer = self._call(SummaryWriter, log_dir=str(out), purge_step=purge_step or None)
-
-    def _call(self, method, *args, **kwargs):
-        try:
-            return (getattr(self._writer, method) if isinstance(method, str) else method)(*args, **kwargs)
-        except OSError as exc:
-            why = f"cannot write TensorBoard events: {exc.strerror or exc}"
-            raise OSError(exc.errno, why, str(self._out)) from None
-
-    def add_scalar(self, *args, **kwargs) -> None:
-        self._call("add_scalar", *args, **kwargs)
-
-    def close(self) -> None:
-        self._call("close")
-
-
-def _quiet_tensorboard_threads() -> None:
-    import threading
-
-    previous = threading.excepthook
-    if getattr(previous, "subgoal_quiet", False):
-        return
-
-    def hook(args) -> None:
-        if type(args.thread).__name__ != "_AsyncWriterThread":
-            previous(args)
-
-    hook.subgoal_quiet = True
-    threading.excepthook = hook
-
-
-def _tensorboard(out: Path, purge_step: int):
-    try:
-        return _TensorBoard(out, purge_step)
-    except ImportError:  # tensorboard is a declared dependency; degrade rather than lose a run
-        return _NullWriter()
-
-
-def _progress(total: int, initial: int, cfg: TrainConfig, quiet: bool):
-    from tqdm import tqdm
-
-    return tqdm(
-        total=total,
-        initial=initial,
-        disable=quiet,
-        desc=f"{cfg.algo} {cfg.env} seed {cfg.seed}",
-        unit="ep",
-        dynamic_ncols=True,
-    )

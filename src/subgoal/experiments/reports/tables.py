@@ -3,7 +3,6 @@ over seeds of the final-test metrics with a 95% percentile-bootstrap interval.""
 
 from __future__ import annotations
 
-import platform
 import re
 from collections import defaultdict
 from pathlib import Path
@@ -113,24 +112,3 @@ def table(runs: list[Path], test_file: str = "test.json") -> str:
 
 def _episodes(values) -> str:
     return ", ".join("never" if np.isnan(v) else str(int(v)) for v in values)
-
-
-def machine() -> str:
-    """One line naming the machine: CPU, cores, memory, Python and torch."""
-    import os
-
-    import torch
-
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    try:
-        memory = f"{os.sysconf('SC_PAGE_SIZE') * os.sysconf('SC_PHYS_PAGES') / 2**30:.0f} GiB"
-    except (ValueError, OSError, AttributeError):
-        memory = "memory unknown"
-    return f"{cpu}, {os.cpu_count()} cores, {memory}, Python {platform.python_version()}, torch {torch.__version__}"

@@ -21,7 +21,7 @@ from subgoal.errors import UsageError
 from subgoal.experiments.config import save_yaml, to_dict
 from subgoal.experiments.files import atomic_write_json, atomic_write_text, read_json, read_metric_rows
 from subgoal.experiments.setup import load_run_config
-from subgoal.experiments.study import Trial
+from subgoal.experiments.studies.spec import Trial
 
 
 def _comparable(cfg) -> dict:

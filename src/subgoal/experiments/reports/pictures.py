@@ -22,8 +22,8 @@ def _frames(world, trace, renderer: Renderer) -> list[np.ndarray]:
 
 def render_target(target: str, out: Path | None, episodes: int = 1, seed: int = 0) -> list[Path]:
     """Write pictures; returns the files written."""
-    from subgoal.experiments.rundir import is_run_dir
-    from subgoal.experiments.trainer import Trainer
+    from subgoal.experiments.runs.rundir import is_run_dir
+    from subgoal.experiments.runs.trainer import Trainer
 
     if episodes <= 0:
         raise ValueError(f"--episodes must be positive, got {episodes}")
@@ -48,7 +48,7 @@ def render_target(target: str, out: Path | None, episodes: int = 1, seed: int = 
             save_gif(frames, gif)
             written.append(gif)
             if algo.hierarchical:
-                from subgoal.experiments.paths import draw_path
+                from subgoal.experiments.reports.paths import draw_path
 
                 png = folder / f"path-{k}.png"
                 draw_path(world, trace, png)

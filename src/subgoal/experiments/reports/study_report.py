@@ -17,13 +17,13 @@ from pathlib import Path
 import numpy as np
 
 from subgoal.errors import UsageError
-from subgoal.experiments.claims import METRICS
 from subgoal.experiments.config import load_yaml
-from subgoal.experiments.executors import agent_differences, trial_dir
 from subgoal.experiments.files import read_json
-from subgoal.experiments.plots import panel_figure, read_metrics
-from subgoal.experiments.report import sample_efficiency
-from subgoal.experiments.study import Study, parse_study
+from subgoal.experiments.reports.plots import panel_figure, read_metrics
+from subgoal.experiments.reports.tables import sample_efficiency
+from subgoal.experiments.studies.claims import METRICS
+from subgoal.experiments.studies.executors import agent_differences, trial_dir
+from subgoal.experiments.studies.spec import Study, parse_study
 
 BOOTSTRAP_REPS = 2000
 BOOTSTRAP_SEED = 0
@@ -263,7 +263,7 @@ def study_report(study_dir: Path) -> str:
 def study_verdicts(study_dir: Path, study: Study | None = None, by_condition=None, runs=None) -> list:
     """Each claim of the study judged on its finished trials (None where too few have finished);
     ``runs`` the trials' metrics by name where the caller has read them already."""
-    from subgoal.experiments.claims import verdict
+    from subgoal.experiments.studies.claims import verdict
 
     study_dir = Path(study_dir)
     study = study or load_study_dir(study_dir)
@@ -303,7 +303,7 @@ def _claims_section(study_dir: Path, study: Study, by_condition, runs) -> list[s
         return []
     lines = [
         "",
-        "The thesis's conclusion, claim by claim (src/subgoal/experiments/claims.py: the difference of the means "
+        "The thesis's conclusion, claim by claim (`subgoal.experiments.studies.claims`: the difference of the means "
         "over seeds, a − b, with a 95% bootstrap interval; holds / does not hold / within noise):",
         "",
         "| the thesis says | a | b | ours | verdict |",

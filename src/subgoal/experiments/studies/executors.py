@@ -19,7 +19,7 @@ from pathlib import Path
 
 from subgoal.errors import UsageError
 from subgoal.experiments.files import atomic_write_text
-from subgoal.experiments.study import Trial
+from subgoal.experiments.studies.spec import Trial
 from subgoal.processes import descendants, die_with_parent, reap_when_gone
 
 BACKENDS = ("local", "ray")
@@ -49,7 +49,7 @@ def foreign_run(run_dir: Path, trial: Trial) -> str | None:
     """Why a trial's directory holds a run that is not this trial's, or None. A finished run must be
     of the trial's algorithm, world and seed (the report marks one trained under older defaults); an
     unfinished one is resumed only if it is exactly the trial's configuration."""
-    from subgoal.experiments.rundir import is_run_dir
+    from subgoal.experiments.runs.rundir import is_run_dir
     from subgoal.experiments.setup import load_run_config
 
     if not is_run_dir(run_dir):
@@ -75,7 +75,7 @@ def trial_state(study_dir: Path, trial: Trial) -> dict:
     evaluated episode, ``episodes`` the trial's length; ``differs``, for a trial with a directory, the
     agent keys it ran with that today's resolution of the study would set otherwise."""
     from subgoal.experiments.files import read_json, read_metric_rows
-    from subgoal.experiments.rundir import is_held, is_run_dir
+    from subgoal.experiments.runs.rundir import is_held, is_run_dir
 
     path = trial_dir(study_dir, trial)
     config = trial.config()
@@ -108,9 +108,9 @@ def run_trial(spec: dict, out: str) -> dict:
     """Train one trial to completion (or resume it); never raises."""
     import torch
 
-    from subgoal.experiments.rundir import RunBusyError, is_run_dir
-    from subgoal.experiments.study import Trial
-    from subgoal.experiments.trainer import Trainer
+    from subgoal.experiments.runs.rundir import RunBusyError, is_run_dir
+    from subgoal.experiments.runs.trainer import Trainer
+    from subgoal.experiments.studies.spec import Trial
 
     torch.set_num_threads(1)
     trial = Trial(**{**spec, "point": tuple(tuple(p) for p in spec["point"])})

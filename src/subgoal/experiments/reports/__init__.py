@@ -1,0 +1,1 @@
+"""What is read back from finished runs and studies: tables, study reports, curves and pictures."""

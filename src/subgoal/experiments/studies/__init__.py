@@ -1,0 +1,1 @@
+"""Studies: a YAML grid expanded into trials, the claims they judge, and the executors that run them."""
