@@ -302,9 +302,8 @@ def test_an_archive_killed_half_way_is_never_taken_for_a_finished_one(tmp_path):
     fake_bin = tmp_path / "bin"
     fake_bin.mkdir()
     # a cp that dies after the first file it copies, as a kill between two copies would
-    (fake_bin / "cp").write_text(
-        '#!/bin/sh\n/bin/cp "$@" && [ -f "$HOME/.cp-once" ] || { touch "$HOME/.cp-once"; exit 9; }\n'
-    )
+    once = tmp_path / ".cp-once"
+    (fake_bin / "cp").write_text(f'#!/bin/sh\n/bin/cp "$@" && [ -f {once} ] || {{ touch {once}; exit 9; }}\n')
     (fake_bin / "cp").chmod(0o755)
     env = {**os.environ, "PATH": f"{fake_bin}:{os.environ['PATH']}"}
     assert subprocess.run(["bash", "scripts/archive.sh"], cwd=work, env=env, capture_output=True).returncode != 0
@@ -316,7 +315,7 @@ def test_an_archive_killed_half_way_is_never_taken_for_a_finished_one(tmp_path):
 
 
 def test_an_adoption_killed_half_way_leaves_no_half_trial(tmp_path, monkeypatch, capsys):
-    from subgoal.experiments import adopt
+    from subgoal.experiments.studies import adopt
 
     source = train(tmp_path, "long", episodes=50, extra=["--set", "protocol.test_at=[25]"])
     protocol = {"protocol.eval_every": 25, "protocol.eval_episodes": 20, "protocol.test_episodes": 50}

@@ -32,9 +32,11 @@ plain_data = st.recursive(
     lambda inner: st.one_of(st.lists(inner, max_size=4), st.dictionaries(st.text(max_size=10), inner, max_size=4)),
     max_leaves=20,
 )
-STUDY_KEYS = ["name", "algos", "envs", "seeds", "episodes", "grid", "set", "preset", "claims", "seeds_per_algo"]
 near_studies = st.fixed_dictionaries(
-    {"name": st.sampled_from(["ok", "../x", "", "a/b"]), "algos": st.sampled_from([["ddqn"], ["nope"], [], "ddqn"])},
+    {
+        "name": st.sampled_from(["ok", "../x", "", "a/b"]) | plain_data,
+        "algos": st.sampled_from([["ddqn"], ["nope"], [], "ddqn"]) | plain_data,
+    },
     optional={
         "envs": st.sampled_from([["Empty-5x5"], ["Nowhere-3x3"], [], ["Maze-4x4-s0"], [1]]),
         "seeds": plain_data,
@@ -43,6 +45,9 @@ near_studies = st.fixed_dictionaries(
         "set": plain_data,
         "claims": plain_data,
         "preset": st.sampled_from(["default", "thesis", "nope", 3]),
+        "seeds_per_algo": plain_data,
+        "algo_set": plain_data,
+        "thesis": plain_data,
     },
 )
 

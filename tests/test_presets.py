@@ -1,8 +1,8 @@
 """``--preset thesis`` and ``--preset original``, key by key, against their sources.
 
 Each table below is the whole resolved configuration of a preset (every key, nothing left out),
-each value beside the passage it comes from: the thesis (``shared/reference/thesis.md``: "T") or
-the original code (``shared/reference/original-code.md``: "OC"). Where the thesis is silent the
+each value beside the passage it comes from: the thesis (docs/reference/thesis.md: "T") or
+the original code (docs/reference/original-code.md: "OC"). Where the thesis is silent the
 thesis preset takes the original's choice and says so. A key added to a config without a line
 here fails the test, so a preset can never drift from its source unnoticed.
 """
@@ -66,7 +66,7 @@ HER_THESIS = {
     "her.relabels": 1,  # T §3.2 'future'; OC k = 1
     "her.include_self": True,  # T silent; OC the future index drawn from [i, T-1]
     # T Alg. 4 l. 22-27: a transition that reaches its goal ends the sub-task (done = achieved);
-    # OC kept a relabelled success's old flag, a bug (docs/fidelity.md row 8)
+    # OC kept a relabelled success's old flag, a bug (docs/fidelity.md, "HER terminal flag")
     "her.terminal_on_success": True,
     "her.window": 0,  # T §3.2 any future state of the episode; OC the same
 }
@@ -84,7 +84,7 @@ HIERARCHY_THESIS = {
     **nested("agent.", HER_THESIS),
     "agent.low_horizon": 4,  # T Tables A.1, A.2
     # T Alg. 4 l. 19 counts "low steps"; the thesis's H_l = 4 was measured with the original code,
-    # where it bounds forward moves (OC §2.0): the unit of every figure it reports (fidelity row 5)
+    # where it bounds forward moves (OC §2.0): the unit of every figure it reports (docs/fidelity.md, "Low horizon")
     "agent.low_horizon_unit": "forward",
     "agent.high_horizon": 15,  # T Tables A.1, A.2
     "agent.test_budget_factor": 1,  # T Alg. 4 l. 12, Alg. 3 l. 9: H_h bounds every episode, tests too
@@ -129,7 +129,7 @@ RCVL_ORIGINAL = {**RCVL_THESIS, **HIERARCHY_ORIGINAL}
 
 LRGP_THESIS = {
     **HIERARCHY_THESIS,
-    "agent.goal_mode": "position",  # T silent on LRGP's goals; OC §2.2 2-D goals (fidelity row 25)
+    "agent.goal_mode": "position",  # T silent on LRGP's goals; OC §2.2 2-D goals (docs/fidelity.md, "LRGP goals")
     "agent.require_allowed": True,  # T §4.2 via [30]; OC §2.2 the is_allowed filter
 }
 LRGP_ORIGINAL = {**LRGP_THESIS, **HIERARCHY_ORIGINAL}
@@ -138,7 +138,7 @@ RCRL_THESIS = {
     **HIERARCHY_THESIS,
     "agent.goal_mode": "pose",  # T §4.4: 3-D starting states
     "agent.levelled": False,  # T Alg. 3: one accumulation (§6.1.2's repair is --preset levelled)
-    "agent.max_resample": 10,  # T silent; OC resampled without bound (ours: bounded, fidelity row 29)
+    "agent.max_resample": 10,  # T silent; OC resampled without bound (ours: bounded; fidelity, "RCRL resampling")
     "agent.require_allowed": True,  # T silent; OC §2.3 an allowed (visited) state is required
 }
 RCRL_ORIGINAL = {**RCRL_THESIS, **HIERARCHY_ORIGINAL}

@@ -36,7 +36,7 @@ _FLAT_THESIS = {
     "agent.q.encoding": "raw",
     "protocol.episodes": 50_000,
 }
-# What the original code did where it differs from the thesis text (original-code.md §2.4).
+# What the original code did where it differs from the thesis text (docs/reference/original-code.md).
 _FLAT_ORIGINAL = {
     "agent.q.hidden": [256, 256],
     "agent.q.encoding": "raw",
@@ -44,7 +44,7 @@ _FLAT_ORIGINAL = {
 }
 
 # Hierarchies: the thesis protocol (Tables A.1-A.4 as written, 50k episodes), and the
-# original code's choices where they differ (original-code.md §2.0-2.3).
+# original code's choices where they differ (docs/reference/original-code.md).
 # The algorithms' own options add their thesis values (``option(paper=...)``) to both.
 _HIER_THESIS = {
     "agent.high.policy_every": 1,

@@ -16,7 +16,7 @@ import torch
 
 from subgoal.worlds.core import World
 
-# Failure reasons of a test episode (thesis §5.1 and original-code.md §2.1 "Test").
+# Failure reasons of a test episode (thesis §5.1 and docs/reference/original-code.md).
 SUCCESS = ""
 TIMEOUT = "timeout"  # the world's step limit (120 at 15x15)
 PROPOSALS = "proposals"  # more than H_h subgoal proposals

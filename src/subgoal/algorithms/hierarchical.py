@@ -210,8 +210,8 @@ class HierarchicalAgent(Algorithm):
     @classmethod
     def sized_defaults(cls, k: float) -> dict[str, Any]:
         """H_h proposals cover k times the path (Table A.2: 15); greedy episodes may spend twice that,
-        since a longer world's backward chains need about twice H_h at test (measured on
-        FourRooms-31x31: 0.974-0.981 test success with 33 proposals, 0.998-1.000 with 66)."""
+        since a longer world's backward chains need about twice H_h at test (docs/fidelity.md,
+        "Proposals in a greedy episode")."""
         return {"agent.high_horizon": math.ceil(THESIS_HIGH_HORIZON * k), "agent.test_budget_factor": 2}
 
     state_version = 2  # 2: twin critics stored as one ensemble

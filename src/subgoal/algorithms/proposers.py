@@ -1,5 +1,5 @@
 """Subgoal proposers every two-level agent can use: the SAC actor's proposal, and the actor
-filtered by the goals visited so far, the proposer LRGP and RCRL share (original-code.md §2.2-2.3).
+filtered by the goals visited so far, the proposer LRGP and RCRL share (docs/reference/original-code.md).
 RCVL's vicinity proposer (Algorithm 6) lives in ``rcvl.py``.
 """
 

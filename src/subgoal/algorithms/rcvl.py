@@ -102,23 +102,25 @@ class RCVLConfig(HierarchyConfig):
             long leg (the candidate is one run from the target): ``"low"``, the low level's value
             read as steps; ``"memory"``, ours, the shortest path through the vicinity memory with
             each of its one-run legs weighted by the low level's value (``MemoryPaths``), which
-            stays accurate where one long read of the value is not (docs/fidelity.md row 49).
+            stays accurate where one long read of the value is not (docs/fidelity.md, "The long
+            leg of the step tiebreak").
         memory_search: Ours, not in the thesis: before the critic ranks them, keep only the
             candidates the vicinity memory itself leads to from the state in the fewest vicinity steps
             (a breadth-first search over which cells the agent's runs reached from which:
             ``VicinityMemory.steps_from``; all of them where it leads to none). In a maze the critic
             cannot rank a far target's candidates: 43% of its picks moved the backward chain away from
-            the state (docs/fidelity.md row 44). ``"never"`` (Algorithm 6), ``"test"`` or ``"always"``.
+            the state (docs/fidelity.md, "Which vicinity candidate the critic ranks"). ``"never"``
+            (Algorithm 6), ``"test"`` or ``"always"``.
         value_estimation: §4.5.4's variant: a tuple's target is Q(s, a, g) where the critic
             rates the detour above V(s, g), else the Monte-Carlo return.
         preliminary: Algorithm 7.
-        subgoal_match: ``"cell"`` by default, by measurement (docs/fidelity.md row 16c): a
+        subgoal_match: ``"cell"`` by default, by measurement (docs/fidelity.md, "When a subgoal is reached"): a
             subgoal counts as reached on its cell, whatever the direction. ``--preset thesis``
             and ``--preset original`` keep exact poses.
         high: As Table A.4, but the actor and value networks take one gradient step per
             episode instead of five (``policy_every=5``): RCVL consults the actor only for an
-            empty vicinity, and those steps were most of the training time (docs/fidelity.md
-            row 15). ``--preset thesis`` and ``--preset original`` step them with every critic step.
+            empty vicinity, and those steps were most of the training time (docs/fidelity.md,
+            "Actor/V updates in RCVL"). ``--preset thesis`` and ``--preset original`` step them with every critic step.
     """
 
     high: SACConfig = field(default_factory=lambda: SACConfig(policy_every=5))
@@ -282,7 +284,8 @@ class RCVL(HierarchicalAgent):
         """Beside the hierarchy's: in a long world the critic cannot rank a far target's candidates
         (greedy episodes follow the memory's closest ones, the low level's step estimates deciding),
         a greedy episode can go round a loop, and undiscounted low-level values of far hindsight goals
-        grow without bound (docs/fidelity.md: "Long worlds"). Measured on FourRooms-31x31 and braided
+        grow without bound (docs/fidelity.md, "Which vicinity candidate the critic ranks" and the
+        four sections after it). Measured on FourRooms-31x31 and braided
         21x21 mazes; the margin chosen on held-out draws."""
         return {**super().sized_defaults(k), **LONG_WORLD}
 

@@ -50,7 +50,7 @@ class LowLevel:
     """The low-level policy bound to its world, learner and horizon: one ``run`` per low run
     (Algorithm 4 l. 19-29).
 
-    The budget (thesis §4.3, original-code.md §2.0): with ``unit="forward"`` at most ``horizon``
+    The budget (thesis §4.3, docs/reference/original-code.md): with ``unit="forward"`` at most ``horizon``
     forward moves and ``2 * horizon`` actions, what "low horizon 4" meant in the original code;
     with ``unit="steps"`` at most ``horizon`` primitive actions, as the thesis's pseudo-code words it.
 

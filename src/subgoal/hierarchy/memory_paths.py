@@ -3,7 +3,8 @@
 An edge u -> v joins two cells where a state p on u is in the vicinity of v (a low run from p
 reached v); its weight is the fewest steps the low level expects from any such p to v. Those
 legs are one low run long, where the low level's values are accurate; its estimate of a goal
-40-80 steps away is off by 9 steps on average (FourRooms-31x31, docs/fidelity.md row 49). The
+40-80 steps away is off by 9 steps on average (FourRooms-31x31, docs/fidelity.md, "The long leg
+of the step tiebreak"). The
 shortest weighted path from a cell (Dijkstra, ``scipy.sparse.csgraph``) sums short legs instead
 of reading one long one. Built from the memory and the low level as they are, again when either
 changes; searches are cached until then.

@@ -115,6 +115,32 @@ def study_report(study_dir: Path) -> str:
     """The markdown report of a study; also writes its figures into ``STUDY_DIR/figures``."""
     study_dir = Path(study_dir)
     study = load_study_dir(study_dir)
+    by_condition, failed, missing = _finished_trials(study_dir, study)
+    results = [r for rows in by_condition.values() for _, r in rows]
+    runs = {t.name: read_metrics(trial_dir(study_dir, t)) for rows in by_condition.values() for t, _ in rows}
+    adopted = {
+        t.name: read_json(trial_dir(study_dir, t) / "adopted.json")
+        for rows in by_condition.values()
+        for t, _ in rows
+        if (trial_dir(study_dir, t) / "adopted.json").is_file()
+    }
+    differing = _configuration_differences(study_dir, by_condition)
+    lines = _header(study_dir, study, results)
+    lines += _condition_table(study_dir, study, by_condition, runs, adopted, differing)
+    lines += _differences_note(differing)
+    lines += _comparisons_by_world(by_condition, runs)
+    lines += _claims_section(study_dir, study, by_condition, runs)
+    lines += _figure(study_dir, by_condition, runs)
+    lines += _adopted_note(adopted)
+    if failed:
+        lines += ["", "Failed trials:"] + [f"- {t.name}: {err}" for t, err in failed]
+    if missing:
+        lines += ["", f"Not finished: {', '.join(t.name for t in missing)}"]
+    return "\n".join(lines) + "\n"
+
+
+def _finished_trials(study_dir: Path, study: Study):
+    """The finished trials' tests by condition, the failed trials with their last error line, the rest."""
     by_condition: dict[str, list] = defaultdict(list)
     failed, missing = [], []
     for trial in study.trials:
@@ -125,16 +151,19 @@ def study_report(study_dir: Path) -> str:
             failed.append((trial, (folder / "error.txt").read_text().strip().splitlines()[-1]))
         else:
             missing.append(trial)
+    return by_condition, failed, missing
+
+
+def _header(study_dir: Path, study: Study, results: list[dict]) -> list[str]:
     where = "" if study_dir.name == study.name else f" (in `{study_dir.name}`)"
     lines = [f"## Study `{study.name}`{where}", ""]
     if study.description:
         lines += [study.description, ""]
     if study.spec.get("conclusion"):
         lines += [f'The thesis concludes: "{study.spec["conclusion"]}"', ""]
-    results = [r for rows in by_condition.values() for _, r in rows]
     wall = sum(r["wall_seconds"] for r in results)
     episodes = sorted({r["episodes_trained"] for r in results})
-    lines += [
+    return lines + [
         f"{len(results)} of {len(study.trials)} trials finished; episodes per trial {', '.join(map(str, episodes))}; "
         f"{wall / 60:.0f} min of training in all; {_machines(results)}. Each figure: mean over seeds "
         f"[95% stratified-bootstrap interval, rliable, {BOOTSTRAP_REPS} resamples] with 5 seeds or more; with "
@@ -146,29 +175,27 @@ def study_report(study_dir: Path) -> str:
         "training episodes, median over seeds; peak RSS, the largest of the seeds' training processes.",
         "",
     ]
-    metrics_of = {
-        "success": lambda r: r["success_rate"],
-        "steps_over_optimal": lambda r: r["steps_over_optimal"],
-        "mean_steps": lambda r: r["mean_steps_success"],
-    }
+
+
+_TEST_METRICS = {
+    "success": lambda r: r["success_rate"],
+    "steps_over_optimal": lambda r: r["steps_over_optimal"],
+    "mean_steps": lambda r: r["mean_steps_success"],
+}
+
+
+def _condition_table(study_dir: Path, study: Study, by_condition, runs, adopted, differing) -> list[str]:
+    """One row a condition: the test with its interval, sample efficiency, cost, the thesis's figure."""
     est = {
         name: interval_estimates({c: [f(r) for _, r in rows] for c, rows in by_condition.items()})
-        for name, f in metrics_of.items()
+        for name, f in _TEST_METRICS.items()
     }
     thesis = study.thesis or {}
-    runs = {t.name: read_metrics(trial_dir(study_dir, t)) for rows in by_condition.values() for t, _ in rows}
     final_vicinity = {
         t.name: METRICS["vicinity_size"][1](runs[t.name], r, None) for rows in by_condition.values() for t, r in rows
     }
     vicinity = any(np.isfinite(v) for v in final_vicinity.values())
-    differing = _configuration_differences(study_dir, by_condition)
-    adopted = {
-        t.name: read_json(trial_dir(study_dir, t) / "adopted.json")
-        for rows in by_condition.values()
-        for t, _ in rows
-        if (trial_dir(study_dir, t) / "adopted.json").is_file()
-    }
-    lines += [
+    lines = [
         "| condition | seeds | test success | success IQM | steps / optimal | mean steps (successes) | optimal "
         "| subgoals | eval ≥ 0.9 at | ≥ 0.95 from | eval ≥ 0.9 at (env steps) | ≥ 0.95 from (env steps) "
         "| wall s / 1000 ep | peak RSS MB |" + (" final vicinity |" if vicinity else "") + " thesis |",
@@ -179,11 +206,11 @@ def study_report(study_dir: Path) -> str:
         rs = [r for _, r in rows]
         subgoals = [r.get("subgoals_per_episode", float("nan")) for r in rs]
         per_k = np.median([1000 * r["wall_seconds"] / r["episodes_trained"] for r in rs])
-        rss = [r["peak_rss_mb"] for r in rs if "peak_rss_mb" in r]  # tests written before 2026-12-17 lack it
+        rss = [r["peak_rss_mb"] for r in rs if "peak_rss_mb" in r]  # older tests lack it
         reach, stay = np.array([sample_efficiency(trial_dir(study_dir, t)) for t, _ in rows]).T
         steps = [sample_efficiency(trial_dir(study_dir, t), unit="env_steps") for t, _ in rows]
         reach_steps, stay_steps = np.array(steps).T
-        values = {name: [f(r) for r in rs] for name, f in metrics_of.items()}
+        values = {name: [f(r) for r in rs] for name, f in _TEST_METRICS.items()}
         lines.append(
             f"| {condition}{' *' if any(c == condition for c, _ in differing) else ''}"
             f"{' †' if any(t.name in adopted for t, _ in rows) else ''} "
@@ -200,16 +227,26 @@ def study_report(study_dir: Path) -> str:
             + (f"| {_mean_of_finite([final_vicinity[t.name] for t, _ in rows])} " if vicinity else "")
             + f"| {thesis.get(condition, '–')} |"
         )
-    if differing:
-        lines += [
-            "",
-            "\\* Ran another configuration than the study file resolves to today (the trial's config.yaml against "
-            "today's defaults and size rule, as `key: ran -> today`); the row reports what ran:",
-        ]
-        lines += [
-            f"- {condition}, seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}: {', '.join(diffs)}"
-            for (condition, diffs), seeds in differing.items()
-        ]
+    return lines
+
+
+def _differences_note(differing) -> list[str]:
+    if not differing:
+        return []
+    lines = [
+        "",
+        "\\* Ran another configuration than the study file resolves to today (the trial's config.yaml against "
+        "today's defaults and size rule, as `key: ran -> today`); the row reports what ran:",
+    ]
+    return lines + [
+        f"- {condition}, seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}: {', '.join(diffs)}"
+        for (condition, diffs), seeds in differing.items()
+    ]
+
+
+def _comparisons_by_world(by_condition, runs) -> list[str]:
+    """Per world with two conditions or more: success at equal interaction and P(row > column)."""
+    lines: list[str] = []
     by_world: dict[str, list[str]] = defaultdict(list)
     for condition, rows in by_condition.items():
         by_world[rows[0][0].env].append(condition)
@@ -234,30 +271,31 @@ def study_report(study_dir: Path) -> str:
         for x in names:
             cells = ["–" if x == y else "{:.2f} [{:.2f}, {:.2f}]".format(*probs[(x, y)]) for y in names]
             lines.append(f"| {x} | " + " | ".join(cells) + " |")
-    lines += _claims_section(study_dir, study, by_condition, runs)
-    figure = None
-    if results:
-        groups: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
-        for condition, rows in sorted(by_condition.items()):
-            for t, _ in rows:
-                groups[t.env][condition].append(runs[t.name])
-        figure = panel_figure(groups, study_dir / "figures" / "learning-curves.png")
-    if figure:
-        lines += ["", f"![learning curves]({figure.relative_to(study_dir)})"]
-    if adopted:
-        lines += [
-            "",
-            "† Adopted trials (`subgoal study --adopt`: a finished run of the trial's configuration and seed, as long "
-            "or longer: its first episodes and its test there). Their wall-clock and peak RSS are the source run's, "
-            "of the code and machine it ran on (the source study's ANNOTATIONS.md), so on a row marked † those "
-            "columns do not compare speed with the other rows:",
-        ]
-        lines += [f"- {name}: {a['source']} ({a['source_test']})" for name, a in sorted(adopted.items())]
-    if failed:
-        lines += ["", "Failed trials:"] + [f"- {t.name}: {err}" for t, err in failed]
-    if missing:
-        lines += ["", f"Not finished: {', '.join(t.name for t in missing)}"]
-    return "\n".join(lines) + "\n"
+    return lines
+
+
+def _figure(study_dir: Path, by_condition, runs) -> list[str]:
+    if not by_condition:
+        return []
+    groups: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))
+    for condition, rows in sorted(by_condition.items()):
+        for t, _ in rows:
+            groups[t.env][condition].append(runs[t.name])
+    figure = panel_figure(groups, study_dir / "figures" / "learning-curves.png")
+    return ["", f"![learning curves]({figure.relative_to(study_dir)})"] if figure else []
+
+
+def _adopted_note(adopted) -> list[str]:
+    if not adopted:
+        return []
+    lines = [
+        "",
+        "† Adopted trials (`subgoal study --adopt`: a finished run of the trial's configuration and seed, as long "
+        "or longer: its first episodes and its test there). Their wall-clock and peak RSS are the source run's, "
+        "of the code and machine it ran on (the source study's ANNOTATIONS.md), so on a row marked † those "
+        "columns do not compare speed with the other rows:",
+    ]
+    return lines + [f"- {name}: {a['source']} ({a['source_test']})" for name, a in sorted(adopted.items())]
 
 
 def study_verdicts(study_dir: Path, study: Study | None = None, by_condition=None, runs=None) -> list:

@@ -135,77 +135,9 @@ def _short_key(key: str) -> str:
 
 
 def parse_study(spec: dict, source: str = "study") -> Study:
-    from subgoal.algorithms import ALGORITHMS
-    from subgoal.experiments.setup import canonical_env
-
-    if not isinstance(spec, dict):
-        raise UsageError(f"{source}: a study file must hold a mapping")
-    unknown = set(spec) - STUDY_KEYS
-    if unknown:
-        raise UsageError(f"{source}: unknown study key {sorted(unknown)[0]!r} (known: {', '.join(sorted(STUDY_KEYS))})")
-    for key in ("description", "conclusion"):
-        if not isinstance(spec.get(key, ""), str):
-            raise UsageError(f"{source}: {key} must be text")
-    for key in ("name", "algos", "envs"):
-        if key not in spec:
-            raise UsageError(f"{source}: the study needs {key!r}")
-    name = spec["name"]
-    if not isinstance(name, str) or not STUDY_NAME.fullmatch(name) or name in (".", ".."):
-        raise UsageError(
-            f"{source}: the study's name must be one folder name of letters, digits, '.', '_' and '-', got {name!r}"
-        )
-    algos, envs = spec["algos"], spec["envs"]
-    if not isinstance(algos, list) or not algos or not isinstance(envs, list) or not envs:
-        raise UsageError(f"{source}: 'algos' and 'envs' must be non-empty lists (an empty grid runs nothing)")
-    for algo in algos:
-        if algo not in ALGORITHMS:
-            raise UsageError(f"{source}: unknown algorithm {algo!r}; choose from {', '.join(ALGORITHMS)}")
-    try:
-        envs = [canonical_env(e) for e in envs]
-    except ValueError as exc:
-        raise UsageError(f"{source}: {exc}") from None
-    seeds = _seeds(spec.get("seeds", 1), f"{source}: seeds")
-    per_algo = {a: _seeds(v, f"{source}: seeds_per_algo.{a}") for a, v in (spec.get("seeds_per_algo") or {}).items()}
-    episodes = spec.get("episodes")
-    if episodes is not None and (isinstance(episodes, bool) or not isinstance(episodes, int) or episodes <= 0):
-        raise UsageError(f"{source}: episodes must be a positive integer, got {episodes!r}")
-    grid = spec.get("grid", {})
-    if "grid" in spec and (grid is None or (isinstance(grid, list | dict) and not grid)):
-        raise UsageError(f"{source}: 'grid' is empty: leave it out for one condition, or give it values")
-    if isinstance(grid, list):  # explicit grid points
-        if not grid or not all(isinstance(p, dict) and p for p in grid):
-            raise UsageError(f"{source}: a 'grid' list must hold non-empty mappings of key: value")
-        points = [tuple(p.items()) for p in grid]
-    elif isinstance(grid, dict) and all(isinstance(v, list) and v for v in grid.values()):
-        points = list(itertools.product(*[[(k, v) for v in values] for k, values in grid.items()]))
-    else:
-        raise UsageError(f"{source}: 'grid' must map keys to non-empty lists of values, or list grid points")
-    common = spec.get("set") or {}
-    algo_set = spec.get("algo_set") or {}
-    for name, mapping in (("set", common), ("algo_set", algo_set)):
-        if not isinstance(mapping, dict):
-            raise UsageError(f"{source}: '{name}' must be a mapping")
-    trials: list[Trial] = []
-    for algo, env, point in itertools.product(algos, envs, points):
-        settings = {k: v for k, v in point if k != "preset"}
-        preset = dict(point).get("preset", spec.get("preset", "default"))
-        if not isinstance(preset, str):
-            raise UsageError(f"{source}: a preset must be a name, got {preset!r}")
-        overrides = {**common, **(algo_set.get(algo) or {}), **settings}
-        label = "-".join([algo, Path(env).stem] + [f"{_short_key(k)}={_slug(v)}" for k, v in point])
-        for seed in per_algo.get(algo, seeds):
-            trials.append(
-                Trial(
-                    name=f"{label}-s{seed}",
-                    algo=algo,
-                    env=env,
-                    seed=seed,
-                    preset=preset,
-                    episodes=episodes,
-                    overrides=dotted_to_nested(overrides),
-                    point=tuple(point),
-                )
-            )
+    """A study from the mapping of a study file; every key, trial configuration and claim checked."""
+    algos, envs = _header(spec, source)
+    trials = _expand(spec, source, algos, envs, _grid_points(spec, source))
     _refuse_colliding_names(trials, source)
     for trial in trials:  # refuse a bad configuration before any trial runs
         try:
@@ -222,6 +154,101 @@ def parse_study(spec: dict, source: str = "study") -> Study:
         )
     claims = parse_claims(spec.get("claims"), conditions, source)
     return Study(spec["name"], spec.get("description", ""), trials, thesis, spec, claims)
+
+
+def _header(spec: dict, source: str) -> tuple[list[str], list[str]]:
+    """The checked keys, name, algorithms and worlds of a study file."""
+    from subgoal.algorithms import ALGORITHMS
+    from subgoal.experiments.setup import canonical_env
+
+    if not isinstance(spec, dict):
+        raise UsageError(f"{source}: a study file must hold a mapping")
+    unknown = sorted(map(str, set(spec) - STUDY_KEYS))
+    if unknown:
+        raise UsageError(f"{source}: unknown study key {unknown[0]!r} (known: {', '.join(sorted(STUDY_KEYS))})")
+    for key in ("description", "conclusion"):
+        if not isinstance(spec.get(key, ""), str):
+            raise UsageError(f"{source}: {key} must be text")
+    for key in ("name", "algos", "envs"):
+        if key not in spec:
+            raise UsageError(f"{source}: the study needs {key!r}")
+    name = spec["name"]
+    if not isinstance(name, str) or not STUDY_NAME.fullmatch(name) or name in (".", ".."):
+        raise UsageError(
+            f"{source}: the study's name must be one folder name of letters, digits, '.', '_' and '-', got {name!r}"
+        )
+    algos, envs = spec["algos"], spec["envs"]
+    if not isinstance(algos, list) or not algos or not isinstance(envs, list) or not envs:
+        raise UsageError(f"{source}: 'algos' and 'envs' must be non-empty lists (an empty grid runs nothing)")
+    for algo in algos:
+        if not isinstance(algo, str) or algo not in ALGORITHMS:
+            raise UsageError(f"{source}: unknown algorithm {algo!r}; choose from {', '.join(ALGORITHMS)}")
+    if not all(isinstance(e, str) for e in envs):
+        raise UsageError(f"{source}: 'envs' must list world names or map files")
+    try:
+        return algos, [canonical_env(e) for e in envs]
+    except ValueError as exc:
+        raise UsageError(f"{source}: {exc}") from None
+
+
+def _grid_points(spec: dict, source: str) -> list[tuple]:
+    """The grid's points, each a tuple of (dotted key, value): a product of value lists, or listed points."""
+    grid = spec.get("grid", {})
+    if "grid" in spec and (grid is None or (isinstance(grid, list | dict) and not grid)):
+        raise UsageError(f"{source}: 'grid' is empty: leave it out for one condition, or give it values")
+    if isinstance(grid, list):  # explicit grid points
+        if not grid or not all(isinstance(p, dict) and p for p in grid):
+            raise UsageError(f"{source}: a 'grid' list must hold non-empty mappings of key: value")
+        points = [tuple(p.items()) for p in grid]
+    elif isinstance(grid, dict) and all(isinstance(v, list) and v for v in grid.values()):
+        points = list(itertools.product(*[[(k, v) for v in values] for k, values in grid.items()]))
+    else:
+        raise UsageError(f"{source}: 'grid' must map keys to non-empty lists of values, or list grid points")
+    if not all(isinstance(k, str) for point in points for k, _ in point):
+        raise UsageError(f"{source}: a grid's keys must be dotted config keys")
+    return points
+
+
+def _expand(spec: dict, source: str, algos: list[str], envs: list[str], points: list[tuple]) -> list[Trial]:
+    """Every trial: algorithms x worlds x grid points x seeds, in the order of the study file."""
+    seeds = _seeds(spec.get("seeds", 1), f"{source}: seeds")
+    per_algo_spec = spec.get("seeds_per_algo") or {}
+    if not isinstance(per_algo_spec, dict):
+        raise UsageError(f"{source}: 'seeds_per_algo' must map algorithms to seeds")
+    per_algo = {a: _seeds(v, f"{source}: seeds_per_algo.{a}") for a, v in per_algo_spec.items()}
+    episodes = spec.get("episodes")
+    if episodes is not None and (isinstance(episodes, bool) or not isinstance(episodes, int) or episodes <= 0):
+        raise UsageError(f"{source}: episodes must be a positive integer, got {episodes!r}")
+    common = spec.get("set") or {}
+    algo_set = spec.get("algo_set") or {}
+    for name, mapping in (("set", common), ("algo_set", algo_set)):
+        if not isinstance(mapping, dict) or not all(isinstance(k, str) for k in mapping):
+            raise UsageError(f"{source}: '{name}' must be a mapping of config keys")
+    trials: list[Trial] = []
+    for algo, env, point in itertools.product(algos, envs, points):
+        settings = {k: v for k, v in point if k != "preset"}
+        preset = dict(point).get("preset", spec.get("preset", "default"))
+        if not isinstance(preset, str):
+            raise UsageError(f"{source}: a preset must be a name, got {preset!r}")
+        own = algo_set.get(algo) or {}
+        if not isinstance(own, dict):
+            raise UsageError(f"{source}: algo_set.{algo} must be a mapping of config keys")
+        overrides = {**common, **own, **settings}
+        label = "-".join([algo, Path(env).stem] + [f"{_short_key(k)}={_slug(v)}" for k, v in point])
+        for seed in per_algo.get(algo, seeds):
+            trials.append(
+                Trial(
+                    name=f"{label}-s{seed}",
+                    algo=algo,
+                    env=env,
+                    seed=seed,
+                    preset=preset,
+                    episodes=episodes,
+                    overrides=dotted_to_nested(overrides),
+                    point=tuple(point),
+                )
+            )
+    return trials
 
 
 def _refuse_colliding_names(trials: list[Trial], source: str) -> None:
