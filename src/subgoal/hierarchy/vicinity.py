@@ -92,7 +92,7 @@ class VicinityMemory:
         return {"bits": self.bits}
 
     def load_state_dict(self, state: dict) -> None:
-        # checkpoints written before 2026-12-16 hold one byte a pair ("members")
+        # checkpoints of the earlier layout hold one byte a pair ("members")
         bits = state["bits"] if "bits" in state else np.packbits(state["members"], axis=1, bitorder="little")
         if bits.shape != self.bits.shape:
             raise ValueError("vicinity memory of another world")

@@ -11,7 +11,7 @@ from __future__ import annotations
 import contextlib
 import math
 import warnings
-from collections import defaultdict
+from collections import Counter, defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +21,7 @@ from subgoal.experiments.config import load_yaml
 from subgoal.experiments.files import read_json
 from subgoal.experiments.reports.plots import panel_figure, read_metrics
 from subgoal.experiments.reports.tables import sample_efficiency
-from subgoal.experiments.studies.claims import METRICS
+from subgoal.experiments.studies.claims import LEVEL, METRICS, VERDICTS
 from subgoal.experiments.studies.executors import agent_differences, trial_dir
 from subgoal.experiments.studies.spec import Study, parse_study
 
@@ -324,16 +324,27 @@ def study_verdicts(study_dir: Path, study: Study | None = None, by_condition=Non
 
 
 def verdict_cells(claim, result) -> list[str]:
-    """ours (a, b, a - b [interval]) and the verdict, as table cells."""
+    """ours (a, b, a - b [interval], the margin and seeds) and the verdict, as table cells."""
     if result is None:
-        return ["not enough finished trials (two a condition)", "–"]
-    n = min(len(result.a_values), len(result.b_values))
-    few = f"; {n} seeds: about the seeds' range" if n < MIN_SEEDS_FOR_INTERVAL else ""
+        return ["waiting for two finished trials of each condition", "–"]
+    margin = f"; margin ±{result.margin:g}" if result.margin is not None else ""
+    seeds = f"{len(result.a_values)} v {len(result.b_values)} seeds"
     return [
         f"{claim.describe()}: {np.mean(result.a_values):.3f} vs {np.mean(result.b_values):.3f}, "
-        f"a − b = {result.difference:+.3f} [{result.low:+.3f}, {result.high:+.3f}]{few}",
+        f"a − b = {result.difference:+.3f} [{result.low:+.3f}, {result.high:+.3f}]{margin}; {seeds}",
         f"**{result.verdict}**",
     ]
+
+
+def rule_statement() -> str:
+    """How every verdict is decided, for the reports."""
+    return (
+        f"Verdicts (`subgoal.experiments.studies.claims`): Welch's t over seeds, each one-sided test at level "
+        f"{LEVEL:g}; the interval is the matching {1 - 2 * LEVEL:.0%} Welch interval of a − b. `greater`/`less` "
+        "holds when it lies on the claimed side of zero and does not hold when it lies on the other; `equal` "
+        "(two one-sided tests) holds when it lies inside ± the metric's margin (measured noise: "
+        "`benchmarks/claim_noise.py`) and does not hold when it lies beyond it; otherwise **not resolved**."
+    )
 
 
 def _claims_section(study_dir: Path, study: Study, by_condition, runs) -> list[str]:
@@ -341,8 +352,7 @@ def _claims_section(study_dir: Path, study: Study, by_condition, runs) -> list[s
         return []
     lines = [
         "",
-        "The thesis's conclusion, claim by claim (`subgoal.experiments.studies.claims`: the difference of the means "
-        "over seeds, a − b, with a 95% bootstrap interval; holds / does not hold / within noise):",
+        "The thesis's conclusion, claim by claim. " + rule_statement(),
         "",
         "| the thesis says | a | b | ours | verdict |",
         "|---|---|---|---|---|",
@@ -373,8 +383,11 @@ def _mean_of_finite(values: list[float]) -> str:
 
 
 def claims_summary(study_dirs: list[Path]) -> str:
-    """Every claim of the given studies in one table: the thesis's words, ours, the verdict."""
-    lines = ["| study | the thesis says | a | b | ours | verdict |", "|---|---|---|---|---|---|"]
+    """Every claim of the given studies in one table: the thesis's words, ours, the verdict; then the
+    count of each verdict and the claims that rest on the same runs (not independent evidence)."""
+    lines = [rule_statement(), "", "| study | the thesis says | a | b | ours | verdict |", "|---|---|---|---|---|---|"]
+    counts: Counter = Counter()
+    sharing: dict[tuple[str, str], list[str]] = defaultdict(list)
     for study_dir in study_dirs:
         study = load_study_dir(study_dir)
         for claim, result in study_verdicts(study_dir, study):
@@ -382,6 +395,18 @@ def claims_summary(study_dirs: list[Path]) -> str:
             lines.append(
                 f"| {study.name} | {claim.says} | {points} | " + " | ".join(verdict_cells(claim, result)) + " |"
             )
+            counts[result.verdict if result is not None else "waiting"] += 1
+            for condition in (claim.a, claim.b):
+                sharing[(study.name, condition)].append(claim.says)
+    total = sum(counts.values())
+    lines += [
+        "",
+        f"Of {total} claims: " + ", ".join(f"{counts[v]} {v}" for v in (*VERDICTS, "waiting") if counts[v]) + ".",
+    ]
+    shared = {key: says for key, says in sharing.items() if len(says) > 1}
+    if shared:
+        lines += ["", "Claims that rest on the same runs (one condition's trials serve each of them):"]
+        lines += [f"- {study}, {condition}: " + "; ".join(says) for (study, condition), says in sorted(shared.items())]
     return "\n".join(lines) + "\n"
 
 

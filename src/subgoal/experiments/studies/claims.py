@@ -10,13 +10,28 @@ A study file may list claims::
         b: symmetric=True
         expect: greater                 # a - b > 0; also "less", or "equal" for "converge to similar"
 
-The verdict compares the mean over seeds of ``a`` with that of ``b``: the difference a - b and its
-95% percentile-bootstrap interval (seeds resampled within each condition, independently). For
-``greater`` or ``less`` the claim **holds** when the interval lies on the claimed side of zero,
-**does not hold** when it lies on the other side, and is **within noise** when it contains zero. For
-``equal`` it **holds** when the interval contains zero and does not hold otherwise: with a handful of
-seeds "no difference resolved", not a proof of equality. With fewer than 5 seeds a condition the
-interval is about the range the seeds span, and the report says so.
+The verdict compares the means over seeds of ``a`` and ``b`` with Welch's t statistic (unequal
+variances), each seed one observation, at the level ``LEVEL`` (0.05) for each one-sided test:
+
+- ``greater`` (``less`` the mirror): **holds** when the one-sided test rejects a - b <= 0 at the
+  level, **does not hold** when the one-sided test the other way rejects a - b >= 0, and is **not
+  resolved** otherwise;
+- ``equal``: an equivalence test (two one-sided tests) with the metric's margin δ (``MARGINS``):
+  **holds** when both a - b <= -δ and a - b >= δ are rejected, **does not hold** when the difference
+  lies beyond the margin (a - b <= δ, or a - b >= -δ, rejected), **not resolved** otherwise. "No
+  difference resolved" is never read as "equal".
+
+Each decision therefore errs at most at the level under the t model: the report's interval is the
+matching 1 - 2 LEVEL (90%) Welch interval, and a claim holds exactly when that interval lies on its
+side of zero (for ``equal``: inside ±δ). ``tests/test_claims.py`` simulates the rules at 3 and 5
+seeds a condition. With 3 seeds against 3 an exact permutation test has only 20 arrangements: its
+smallest one-sided p-value is 1/20, so at this level it could decide only a perfect separation;
+Welch's test uses the size of the gap as well as its order.
+
+The margins are measured noise (``benchmarks/claim_noise.py``): the larger of the largest difference
+between two trainings of one configuration and seed (in two studies, or on the two CPU kinds these
+machines have, whose float rounding differs) and the median seed-to-seed standard deviation of one
+configuration, from the archived runs.
 """
 
 from __future__ import annotations
@@ -24,12 +39,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import stats
 
 from subgoal.errors import UsageError
 
 CLAIM_KEYS = {"says", "metric", "until", "a", "b", "expect"}
 EXPECTATIONS = ("greater", "less", "equal")
-REPS = 2000
+LEVEL = 0.05  # of each one-sided test
+VERDICTS = ("holds", "does not hold", "not resolved")
 
 
 def _test(key: str):
@@ -123,6 +140,61 @@ def condition_named(end: str, conditions: list[str], where: str) -> str:
     return found[0]
 
 
+# The equivalence margin δ of each metric, in its own units: the noise `python benchmarks/claim_noise.py`
+# measures over the archived 25k-episode runs (the larger of the largest difference between two
+# trainings of one configuration and seed, and the median seed-to-seed standard deviation), rounded up.
+MARGINS = {
+    "test_success": 0.026,  # twins: 0.026 (Intel Xeon against AMD EPYC); seeds: 0.010
+    "test_mean_steps": 0.74,  # twins 0.736; seeds 0.357
+    "test_steps_over_optimal": 0.051,  # twins 0.0508; seeds 0.0202
+    "test_subgoals": 0.47,  # twins 0.467; seeds 0.200
+    "eval_success": 0.019,  # twins 0.0187; seeds 0.0105
+    "eval_low_success": 0.0077,  # twins 0.0076; seeds 0.0040
+    "eval_subgoals": 0.32,  # twins 0.313; seeds 0.176
+    "vicinity_size": 0.53,  # twins 0.50; seeds 0.530
+}
+
+
+def welch(a, b):
+    """mean(a) - mean(b), its standard error and Welch-Satterthwaite degrees of freedom, over the
+    last axis (seeds); arrays of studies give arrays of each."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    na, nb = a.shape[-1], b.shape[-1]
+    va, vb = a.var(axis=-1, ddof=1) / na, b.var(axis=-1, ddof=1) / nb
+    se = np.sqrt(va + vb)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        df = np.where(se > 0, (va + vb) ** 2 / (va**2 / (na - 1) + vb**2 / (nb - 1)), na + nb - 2)
+    return a.mean(-1) - b.mean(-1), se, df
+
+
+def difference_interval(a, b, level: float = LEVEL):
+    """mean(a) - mean(b) and its 1 - 2 ``level`` Welch interval: the interval whose ends are the
+    one-sided tests at ``level``."""
+    diff, se, df = welch(a, b)
+    half = stats.t.ppf(1 - level, df) * se
+    if np.ndim(diff) == 0:
+        return float(diff), float(diff - half), float(diff + half)
+    return diff, diff - half, diff + half
+
+
+def judge(claim: Claim, low: float, high: float, margin: float | None = None) -> str:
+    """The verdict from the difference's 1 - 2 LEVEL interval (see the module's rule)."""
+    if claim.expect == "equal":
+        delta = MARGINS[claim.metric] if margin is None else margin
+        if -delta < low and high < delta:
+            return "holds"
+        if low > delta or high < -delta:
+            return "does not hold"
+        return "not resolved"
+    sign = 1 if claim.expect == "greater" else -1
+    low, high = sorted((sign * low, sign * high))
+    if low > 0:
+        return "holds"
+    if high < 0:
+        return "does not hold"
+    return "not resolved"
+
+
 @dataclass(frozen=True)
 class Verdict:
     claim: Claim
@@ -132,26 +204,7 @@ class Verdict:
     low: float
     high: float
     verdict: str
-
-
-def difference_interval(a, b, reps: int = REPS, seed: int = 0) -> tuple[float, float, float]:
-    """mean(a) - mean(b) and a 95% percentile-bootstrap interval, seeds resampled within each group."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    rng = np.random.default_rng(seed)
-    boot = a[rng.integers(len(a), size=(reps, len(a)))].mean(1) - b[rng.integers(len(b), size=(reps, len(b)))].mean(1)
-    low, high = np.percentile(boot, [2.5, 97.5])
-    return float(a.mean() - b.mean()), float(low), float(high)
-
-
-def judge(claim: Claim, low: float, high: float) -> str:
-    if claim.expect == "equal":
-        return "holds" if low <= 0 <= high else "does not hold"
-    sign = 1 if claim.expect == "greater" else -1
-    if sign * low > 0 and sign * high > 0:
-        return "holds"
-    if sign * low < 0 and sign * high < 0:
-        return "does not hold"
-    return "within noise"
+    margin: float | None  # the equivalence margin of an 'equal' claim
 
 
 def verdict(claim: Claim, values: dict[str, list[float]]) -> Verdict | None:
@@ -162,4 +215,5 @@ def verdict(claim: Claim, values: dict[str, list[float]]) -> Verdict | None:
     if len(a) < 2 or len(b) < 2:
         return None
     diff, low, high = difference_interval(a, b)
-    return Verdict(claim, tuple(a), tuple(b), diff, low, high, judge(claim, low, high))
+    margin = MARGINS[claim.metric] if claim.expect == "equal" else None
+    return Verdict(claim, tuple(a), tuple(b), diff, low, high, judge(claim, low, high), margin)
