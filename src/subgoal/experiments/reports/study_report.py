@@ -387,7 +387,7 @@ def claims_summary(study_dirs: list[Path]) -> str:
     count of each verdict and the claims that rest on the same runs (not independent evidence)."""
     lines = [rule_statement(), "", "| study | the thesis says | a | b | ours | verdict |", "|---|---|---|---|---|---|"]
     counts: Counter = Counter()
-    sharing: dict[tuple[str, str], list[str]] = defaultdict(list)
+    sharing: dict[tuple[str, ...], list[str]] = defaultdict(list)
     for study_dir in study_dirs:
         study = load_study_dir(study_dir)
         for claim, result in study_verdicts(study_dir, study):
@@ -397,7 +397,7 @@ def claims_summary(study_dirs: list[Path]) -> str:
             )
             counts[result.verdict if result is not None else "waiting"] += 1
             for condition in (claim.a, claim.b):
-                sharing[(study.name, condition)].append(claim.says)
+                sharing[_runs_of(study_dir, study, condition)].append(f"{study.name}: {claim.says}")
     total = sum(counts.values())
     lines += [
         "",
@@ -405,9 +405,41 @@ def claims_summary(study_dirs: list[Path]) -> str:
     ]
     shared = {key: says for key, says in sharing.items() if len(says) > 1}
     if shared:
-        lines += ["", "Claims that rest on the same runs (one condition's trials serve each of them):"]
-        lines += [f"- {study}, {condition}: " + "; ".join(says) for (study, condition), says in sorted(shared.items())]
+        lines += [
+            "",
+            "Claims that rest on the same runs (one set of trials, adopted ones by their source, serves each):",
+        ]
+        lines += [
+            f"- {len(says)} claims on {_shorten(runs)}: " + "; ".join(says)
+            for runs, says in sorted(shared.items(), key=lambda item: -len(item[1]))
+        ]
     return "\n".join(lines) + "\n"
+
+
+def _runs_of(study_dir: Path, study: Study, condition: str) -> tuple[str, ...]:
+    """The runs behind a condition's trials: an adopted trial's source, else the trial itself."""
+    sources = []
+    for trial in study.trials:
+        if trial.condition != condition:
+            continue
+        folder = trial_dir(study_dir, trial)
+        adopted = folder / "adopted.json"
+        if adopted.is_file():  # a trial of another study, or a run of its own
+            source = Path(read_json(adopted)["source"])
+            sources.append(
+                f"{source.parent.parent.name}/{source.name}" if source.parent.name == "trials" else source.name
+            )
+        else:
+            sources.append(f"{study.name}/{trial.name}")
+    return tuple(sorted(sources))
+
+
+def _shorten(runs: tuple[str, ...]) -> str:
+    """A set of runs named by their common name and seeds, where they share one."""
+    stems = {r.rsplit("-s", 1)[0] for r in runs}
+    if len(stems) == 1:
+        return f"{stems.pop()} (seeds {', '.join(r.rsplit('-s', 1)[1] for r in runs)})"
+    return ", ".join(runs)
 
 
 def _grid_point(study: Study, condition: str) -> str:
