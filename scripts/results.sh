@@ -30,7 +30,9 @@ runs_table() {  # a table of run directories, without the report's two header li
 tested_with() {  # the directories among $2... that hold the test file $1
   local file=$1 d
   shift
-  for d in "$@"; do [ -f "$d/$file" ] && echo "$d"; done
+  for d in "$@"; do
+    if [ -f "$d/$file" ]; then echo "$d"; fi
+  done
 }
 
 provenance() {
@@ -189,7 +191,7 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
     runs_table results/runs/$group/*
     echo
     for at in 6000 10000 25000; do
-      found=$(ls -d results/runs/$group/*/ | while read -r d; do [ -f "$d/test-ep$at.json" ] && echo "$d"; done)
+      found=$(tested_with "test-ep$at.json" results/runs/$group/*/)
       if [ -n "$found" ]; then
         echo "Tested after $at episodes (\`test-ep$at.json\`):"
         echo
