@@ -15,11 +15,11 @@ mkdir -p "$FIGURES"
 study_section() {
   local dir=$1 name
   name=$(basename "$dir")
+  $S report "$dir" | sed "s#](figures/#](figures/$name/#g; s/^## Study/### Study/"  # (re)draws its figures
   if [ -d "$dir/figures" ]; then
     mkdir -p "$FIGURES/$name"
     cp "$dir"/figures/*.png "$FIGURES/$name/"
   fi
-  $S report "$dir" | sed "s#](figures/#](figures/$name/#g; s/^## Study/### Study/"
   echo
 }
 

@@ -6,6 +6,6 @@ bash scripts/setup.sh
 .venv/bin/ruff check src tests benchmarks examples
 .venv/bin/ruff format --check src tests benchmarks examples
 # The documentation site: a broken link, page or API reference fails here.
-.venv/bin/mkdocs build --strict --quiet
+NO_MKDOCS_2_WARNING=1 .venv/bin/mkdocs build --strict --quiet
 # One test process per core (pytest-xdist): most tests are single-threaded learning runs.
 .venv/bin/pytest -q -n 2 "$@"
