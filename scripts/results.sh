@@ -204,7 +204,7 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
   echo "## Probes of the long-horizon checkpoints"
   echo
   echo "Benchmarks run on the long-horizon checkpoints, as they printed them (\`results/runs/long-horizons/probes/\`;"
-  echo "each file's first line is its command): where the steps beyond the optimum come from (\`path_excess.py\`),"
+  echo "each file's first lines record its command and where it ran; here the command alone): where the steps beyond the optimum come from (\`path_excess.py\`),"
   echo "the test-time proposal budget (\`proposal_budget.py\`), the step tiebreak's margin on held-out draws and the"
   echo "decisions the size rule adds (\`test_time_options.py\`)."
   for f in results/runs/long-horizons/probes/*.txt; do
@@ -212,7 +212,7 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
     echo "\`$(basename "$f")\`:"
     echo
     echo '```'
-    cat "$f"
+    sed -E '/^# /d; s/  # .*$//' "$f"  # the provenance comments stay in the file
     echo '```'
   done
   echo

@@ -59,10 +59,14 @@ def test_rcrl_cannot_act_in_an_environment(tmp_path):
         run.act(obs)
 
 
-def test_the_example_trains_loads_and_rolls_out(tmp_path):
+@pytest.mark.parametrize("world", ["FourRooms-15x15", "map file"])
+def test_the_example_trains_loads_and_rolls_out(tmp_path, world):
     script = Path(__file__).resolve().parent.parent / "examples" / "train_and_roll_out.py"
+    if world == "map file":
+        world = str(tmp_path / "my-map.txt")
+        Path(world).write_text("#########\n#...#...#\n#.......#\n#...#...#\n#########\n")
     out = subprocess.run(
-        [sys.executable, str(script), "--episodes", "100", "--out", str(tmp_path / "example")],
+        [sys.executable, str(script), "--episodes", "100", "--out", str(tmp_path / "example"), "--env", world],
         capture_output=True,
         text=True,
         timeout=600,

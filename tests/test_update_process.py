@@ -189,9 +189,14 @@ def test_ctrl_c_ends_a_run_with_its_update_process_in_one_line(tmp_path):
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 120
-    while not (out / "metrics.csv").is_file() and time.monotonic() < deadline:  # training is under way
+
+    def evaluated() -> bool:  # the first evaluation's row: training (and the update process) under way
+        metrics = out / "metrics.csv"
+        return metrics.is_file() and len(metrics.read_text().splitlines()) >= 2
+
+    while not evaluated() and time.monotonic() < deadline:
         time.sleep(0.2)
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
-    assert process.returncode == 130
+    assert process.returncode == 130, err[-3000:]
     assert err.strip().count("\n") == 0 and "interrupted" in err, err[-2000:]

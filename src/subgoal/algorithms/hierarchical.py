@@ -56,8 +56,8 @@ class HierarchyConfig:
         high_horizon: H_h, the most proposals per episode and the penalty (Table A.2: 15).
         test_budget_factor: Ours, test only: a greedy episode may spend this many times H_h
             proposals (the thesis: 1). A longer world's backward chains of subgoals need more
-            proposals at test than the H_h that training's penalty is sized with (docs/results.md,
-            long horizons).
+            proposals at test than the H_h that training's penalty is sized with
+            (docs/results/long-horizons.md).
         mc_variant: ``"thesis"`` (§4.3.3's worked example) or ``"original"`` (no tuples for goals
             one run away).
         high_reward: What a high-level tuple costs: ``"runs"``, minus the number of low runs

@@ -370,7 +370,7 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("runs", type=Path, nargs="*", help="a study directory, or run directories")
     p.add_argument("--machine", action="store_true", help="print the machine line the reports carry")
     p.add_argument("--test-file", default="test.json", help="runs: which test to report, e.g. test-ep25000.json")
-    p.add_argument("--out", type=Path, help="study: also write the report here (e.g. docs/results.md)")
+    p.add_argument("--out", type=Path, help="study: also write the report here (e.g. docs/results/my-study.md)")
     p.add_argument(
         "--claims", action="store_true", help="study directories: one table of their claims of the thesis, judged"
     )

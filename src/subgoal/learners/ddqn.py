@@ -33,7 +33,7 @@ class DDQNConfig:
         encoding: ``"raw"`` (the original's unscaled integers), ``"onehot"`` (scaled
             x, y and one-hot direction) or ``"grid"`` (one-hot column, row and direction).
             Raw is the default by measurement: on Empty 15x15 it gave shorter paths than
-            onehot (benchmarks/ddqn_variants.py, docs/results.md).
+            onehot (benchmarks/ddqn_variants.py, docs/results/development.md).
         lr: AdamW learning rate (Table A.3: 3e-4).
         weight_decay: AdamW weight decay (torch default 0.01, "AdamW (default)").
         gamma: Discount (Table A.3: 1).

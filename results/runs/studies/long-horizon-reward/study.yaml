@@ -1,12 +1,11 @@
 name: long-horizon-reward
-description: 'The high level''s cost at FourRooms-31x31 (#14), RCVL with the defaults
-  sized to the world, 10k episodes, 3 seeds: counted in low runs (`agent.high_reward:
-  runs`, the thesis) or in primitive steps (`steps`). On the 25k checkpoints of the
-  `scale` study, 97% of the excess over the optimum is the high level''s choice of
-  waypoints (benchmarks/path_excess.py: plan / optimal 1.082, steps / plan 1.003),
-  which a cost in runs does not see within a run''s four steps. The `runs` arm is
-  the `scale` study''s 31x31 trials, tested at 10k (adopt them: `--adopt` with their
-  directories).'
+description: 'The high level''s cost at FourRooms-31x31, RCVL with the defaults sized
+  to the world, 10k episodes, 3 seeds: counted in low runs (`agent.high_reward: runs`,
+  the thesis) or in primitive steps (`steps`). On the 25k checkpoints of the `scale`
+  study, 97% of the excess over the optimum is the high level''s choice of waypoints
+  (benchmarks/path_excess.py: plan / optimal 1.082, steps / plan 1.003), which a cost
+  in runs does not see within a run''s four steps. The `runs` arm is the `scale` study''s
+  31x31 trials, tested at 10k (adopt them: `--adopt` with their directories).'
 algos:
 - rcvl
 envs:

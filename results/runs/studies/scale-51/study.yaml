@@ -1,7 +1,7 @@
 name: scale-51
-description: 'Long horizons (issue #14) in FourRooms-51x51: RCVL, LRGP (3-D goals)
-  and DDQN+HER with the defaults sized to the world (H_h 54, the step limit 429),
-  50k episodes with a 1000-episode test at 25k as well (test-ep25000.json), 3 seeds.'
+description: 'Long horizons in FourRooms-51x51: RCVL, LRGP (3-D goals) and DDQN+HER
+  with the defaults sized to the world (H_h 54, the step limit 429), 50k episodes
+  with a 1000-episode test at 25k as well (test-ep25000.json), 3 seeds.'
 algos:
 - rcvl
 - lrgp

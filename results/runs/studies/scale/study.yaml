@@ -1,6 +1,6 @@
 name: scale
-description: 'Long horizons (issue #14): RCVL, LRGP (3-D goals) and DDQN+HER in worlds
-  beyond the thesis''s 15x15, with the defaults sized to each world (src/subgoal/experiments/sizing.py:
+description: 'Long horizons: RCVL, LRGP (3-D goals) and DDQN+HER in worlds beyond
+  the thesis''s 15x15, with the defaults sized to each world (src/subgoal/experiments/sizing.py:
   H_h and the step limit from the world''s longest path), 25k episodes, 3 seeds, the
   protocol of the main comparison (50 greedy evaluation episodes every 50, 1000-episode
   tests at 10k and 25k). FourRooms-51x51 has its own study, scale-51 (50k episodes).'
