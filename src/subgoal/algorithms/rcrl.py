@@ -86,56 +86,27 @@ class StartListRunner(EpisodeRunner):
 
     def run(self, start, goal, eps, train, record_frames=False, test_rng=None) -> EpisodeRecord:
         cfg, world, rng = self.cfg, self.world, self.rng
-        starts = [goal, start]  # l. 4: index 0 the current goal, index 1 the current start
-        css, cgs = starts[1], starts[0]  # l. 5
-        proposed = {start, goal}
+        rec = _Recursion(start, goal, cfg.levelled, record_frames)  # l. 4-5: css = start, cgs = goal
         proposals, budget = 0, cfg.proposal_budget(train)
         log, penalties = LowLog(), []
-        pieces = [0]  # the agent is moved by hand at every proposal and fold-back
-        solution, chains = [start], []
-        # High-level runs (start, end, steps before, steps after) not yet relabelled: one list per
-        # recursion depth (levelled), or a single accumulation restarted at every proposal.
-        levels: list[list[tuple[int, int, int, int]]] = [[]]
-        frames = [(css, [])] if record_frames else None
         ctx = EpisodeContext(train=train, test_rng=test_rng)
         failure = SUCCESS
-
-        def close(runs) -> None:
-            if runs:
-                chains.append(
-                    HighChain(
-                        [runs[0][0]] + [r[1] for r in runs], [runs[0][2]] + [r[3] for r in runs], [r[0] for r in runs]
-                    )
-                )
-
-        def moved_to(state: int) -> None:
-            if pieces[-1] != log.steps:
-                pieces.append(log.steps)
-            if frames is not None:
-                frames.append((state, list(starts[:-1])))
-
         while True:
+            css, cgs = rec.css, rec.cgs
             explore = train and rng.random() < eps
             if not (self.reachable.contains(css, cgs) or explore):  # l. 7-8
                 proposals += 1
                 if proposals > budget:  # l. 9-11
                     failure = PROPOSALS
                     break
-                new, action = self._draw_start(css, cgs, ctx, proposed)  # l. 12
-                if train and not (self.proposer.is_legal(css, new, cgs, rng.random() < eps) and new not in proposed):
+                new, action = self._draw_start(css, cgs, ctx, rec.proposed)  # l. 12
+                if train and not (
+                    self.proposer.is_legal(css, new, cgs, rng.random() < eps) and new not in rec.proposed
+                ):
                     penalties.append((css, action, cgs))
                     continue
-                if new < 0:
-                    continue
-                proposed.add(new)
-                if cfg.levelled:
-                    levels.append([])  # a deeper sub-trajectory gets its own chain
-                else:
-                    close(levels.pop())  # l. 13: roll out, the accumulation restarts
-                    levels.append([])
-                starts.insert(1, new)
-                css, cgs = starts[1], starts[0]  # l. 14: the agent is moved to css
-                moved_to(css)
+                if new >= 0:
+                    rec.propose(new, log.steps)  # l. 13-14: roll out, the agent moved onto the new start
                 continue
             run = self.low.run(
                 css,
@@ -150,31 +121,23 @@ class StartListRunner(EpisodeRunner):
             log.add(run, cgs)
             if train:
                 self.reachable.add_run(run.poses)
+            rec.walked(run.poses)
             end = run.poses[-1]
-            solution.append(end)
-            if frames is not None:
-                frames += [(p, list(starts[:-1])) for p in run.poses[1:]]
             if end != css:
-                levels[-1].append((css, end, before, log.steps))  # l. 30-31
+                rec.levels[-1].append((css, end, before, log.steps))  # l. 30-31
             elif not train:
                 failure = STUCK
                 break
             if run.achieved:
-                starts.pop(0)  # l. 24: this sub-trajectory is solved
-                if cfg.levelled and len(levels) > 1:
-                    close(levels.pop())
-                if len(starts) == 1:  # l. 32-34
+                if rec.solved(log.steps):  # l. 24-25, 32-34: fold back to the older start, or done
                     break
-                css, cgs = starts[1], starts[0]  # l. 25: back to the older start
-                moved_to(css)
             else:
-                starts[1] = css = end  # the next try starts where this run ended
+                rec.starts[1] = end  # the next try starts where this run ended
             if log.steps >= world.max_steps:
                 failure = TIMEOUT
                 break
-        for runs in levels:  # l. 37: what is left is relabelled now (the original skipped this)
-            close(runs)
-        success = len(starts) == 1
+        chains = rec.finish()  # l. 37: what is left is relabelled now (the original skipped this)
+        success = len(rec.starts) == 1
         return EpisodeRecord(
             success=success,
             failure=SUCCESS if success else failure,
@@ -182,16 +145,85 @@ class StartListRunner(EpisodeRunner):
             proposals=proposals,
             low_runs=log.runs,
             low_successes=log.successes,
-            solution=solution,
+            solution=rec.solution,
             chains=chains,
             low_states=log.states,
             low_actions=log.actions,
             low_next=log.nexts,
             low_goals=log.goals,
             penalties=penalties,
-            frames=frames,
-            low_pieces=pieces,
+            frames=rec.frames,
+            low_pieces=rec.pieces,
         )
+
+
+class _Recursion:
+    """The state of one Algorithm 3 episode: the list of starting states (index 0 the current goal,
+    index 1 the current start, ``css``), the high-level runs not yet relabelled (one list per
+    recursion depth when levelled, else a single accumulation restarted at every proposal: each run
+    is (start, end, steps before, steps after)), the chains relabelled so far, and where the agent
+    was moved by hand."""
+
+    def __init__(self, start: int, goal: int, levelled: bool, record_frames: bool):
+        self.starts = [goal, start]
+        self.levelled = levelled
+        self.proposed = {start, goal}
+        self.levels: list[list[tuple[int, int, int, int]]] = [[]]
+        self.chains: list[HighChain] = []
+        self.pieces = [0]  # the agent is moved by hand at every proposal and fold-back
+        self.solution = [start]
+        self.frames = [(start, [])] if record_frames else None
+
+    @property
+    def css(self) -> int:
+        return self.starts[1]
+
+    @property
+    def cgs(self) -> int:
+        return self.starts[0]
+
+    def _close(self, runs) -> None:
+        if runs:
+            starts = [runs[0][0]] + [r[1] for r in runs]
+            steps = [runs[0][2]] + [r[3] for r in runs]
+            self.chains.append(HighChain(starts, steps, [r[0] for r in runs]))
+
+    def _moved_to(self, state: int, steps: int) -> None:
+        if self.pieces[-1] != steps:
+            self.pieces.append(steps)
+        if self.frames is not None:
+            self.frames.append((state, list(self.starts[:-1])))
+
+    def propose(self, new: int, steps: int) -> None:
+        """A proposed starting state: a deeper sub-trajectory (its own chain when levelled; else the
+        accumulation is rolled out and restarts), the agent moved onto it."""
+        self.proposed.add(new)
+        if not self.levelled:
+            self._close(self.levels.pop())
+        self.levels.append([])
+        self.starts.insert(1, new)
+        self._moved_to(new, steps)
+
+    def walked(self, poses: list[int]) -> None:
+        self.solution.append(poses[-1])
+        if self.frames is not None:
+            self.frames += [(p, list(self.starts[:-1])) for p in poses[1:]]
+
+    def solved(self, steps: int) -> bool:
+        """The current sub-trajectory reached its goal: fold back to the older start; True when the
+        episode's own goal was reached."""
+        self.starts.pop(0)
+        if self.levelled and len(self.levels) > 1:
+            self._close(self.levels.pop())
+        if len(self.starts) == 1:
+            return True
+        self._moved_to(self.css, steps)
+        return False
+
+    def finish(self) -> list[HighChain]:
+        for runs in self.levels:
+            self._close(runs)
+        return self.chains
 
 
 class RCRL(HierarchicalAgent):
