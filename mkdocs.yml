@@ -24,7 +24,9 @@ nav:
       - Thesis studies: results/thesis-studies.md
       - Speed: results/speed.md
       - Development runs: results/development.md
-  - Fidelity: fidelity.md
+  - Fidelity:
+      - The choices: fidelity.md
+      - The measurements in full: fidelity-details.md
   - Reliability: reliability.md
   - Reference:
       - API reference: reference/api.md
