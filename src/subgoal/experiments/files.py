@@ -53,14 +53,19 @@ def read_text(path: Path, what: str = "file", limit: int = RESULT_BYTES) -> str:
     return read_bounded_text(path, limit, what)
 
 
-def append_text(path: Path, text: str) -> None:
-    """Append to a file of the run; a symbolic link planted in its place is refused, never followed."""
+def open_own(path: Path, flags: int, mode: int = 0o644) -> int:
+    """``os.open`` of a file of the run; a symbolic link planted in its place is refused, never followed."""
     try:
-        fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_NOFOLLOW)
+        return os.open(path, flags | os.O_NOFOLLOW, mode)
     except OSError as exc:
         if exc.errno == errno.ELOOP:
             raise UsageError(f"{str(path)!r} is a symbolic link; a run writes only its own files") from None
         raise
+
+
+def append_text(path: Path, text: str) -> None:
+    """Append to a file of the run (never through a planted link)."""
+    fd = open_own(path, os.O_WRONLY | os.O_APPEND)
     with os.fdopen(fd, "a", newline="") as fh:
         fh.write(text)
 

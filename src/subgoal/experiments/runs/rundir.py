@@ -7,7 +7,6 @@ ends, so a killed run never leaves a lock behind that blocks its resume.
 
 from __future__ import annotations
 
-import errno
 import fcntl
 import fnmatch
 import json
@@ -16,7 +15,7 @@ import shutil
 from pathlib import Path
 
 from subgoal.errors import UsageError
-from subgoal.experiments.files import atomic_write_json, temporary_target
+from subgoal.experiments.files import atomic_write_json, open_own, temporary_target
 
 MARKER = "subgoal-run.json"
 LOCK = ".lock"
@@ -117,12 +116,7 @@ class RunLock:
     def __init__(self, out: Path):
         self._fd: int | None = None
         self.path = Path(out) / LOCK
-        try:
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
-        except OSError as exc:
-            if exc.errno == errno.ELOOP:
-                raise UsageError(f"{str(self.path)!r} is a symbolic link; a run writes only its own files") from None
-            raise
+        fd = open_own(self.path, os.O_RDWR | os.O_CREAT)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
