@@ -73,7 +73,7 @@ def resolve_config(
         return cfg
 
     cfg = layered({})
-    derived = {} if preset in UNSIZED_PRESETS else sized_defaults(resolve_layout(cfg.env), entry.cls)
+    derived = sized_keys(cfg, preset)
     if alone:
         derived |= machine_defaults(cfg, entry.cls.hierarchical)
     if derived:  # the world and device are known only once everything is read: read it again over them
