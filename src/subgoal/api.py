@@ -126,9 +126,11 @@ class Run:
         path = self.path / "test.json"
         return read_json(path) if path.is_file() else None
 
-    def evaluate(self, episodes: int = 1000, seed: int | None = None) -> dict:
-        """A greedy test of the agent on its own random stream: the fields of test.json (nothing is written)."""
-        return self._trainer.final_test(episodes=episodes, seed=seed, write=False)
+    def evaluate(self, episodes: int = 1000, seed: int | None = None, stream: str = "test") -> dict:
+        """A greedy test of the agent on its own random stream: the fields of test.json (nothing is
+        written). ``stream="validation"`` draws tasks that leave out every task of the run's test,
+        the draws to choose options on."""
+        return self._trainer.final_test(episodes=episodes, seed=seed, write=False, stream=stream)
 
     def reset(self) -> None:
         """Forget the current episode: the next ``act`` plans afresh, from a fresh stream for any

@@ -8,10 +8,12 @@ from typing import Any
 
 from subgoal.algorithms.base import Algorithm
 from subgoal.algorithms.flat import FlatConfig, FlatDDQN
+from subgoal.algorithms.hierq import HierQ, HierQConfig
 from subgoal.algorithms.lrgp import LRGP, LRGPConfig
 from subgoal.algorithms.options import paper_values
 from subgoal.algorithms.rcrl import RCRL, RCRLConfig
 from subgoal.algorithms.rcvl import RCVL, RCVLConfig
+from subgoal.algorithms.sorb import SoRB, SoRBConfig
 from subgoal.learners.her import HERConfig
 from subgoal.worlds.core import World
 
@@ -100,6 +102,18 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
         RCRLConfig,
         {"default": {}, **_papers(RCRLConfig), "levelled": {"agent.levelled": True}},
         "RCRL: proposed starting states, manual positioning, recursion folding back (--preset levelled: §6.1.2)",
+    ),
+    "sorb": AlgorithmEntry(
+        SoRB,
+        SoRBConfig,
+        {"default": {}},
+        "SoRB: DDQN+HER that plans over its replay buffer's graph at evaluation and test",
+    ),
+    "hierq": AlgorithmEntry(
+        HierQ,
+        HierQConfig,
+        {"default": {}},
+        "HierQ: tabular Hierarchical Actor-Critic, 2 or 3 levels of Q-tables over cells (--set agent.levels=3)",
     ),
 }
 

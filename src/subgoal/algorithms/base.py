@@ -44,6 +44,7 @@ class TestResults:
         subgoals: Subgoals proposed per episode (hierarchies only).
         low_runs: Low runs started, summed over the episodes (hierarchies only).
         low_successes: Low runs that reached their target (hierarchies only).
+        extra: Figures of the algorithm's own for the whole test (SoRB's graph size and planning time).
     """
 
     steps: np.ndarray
@@ -52,6 +53,7 @@ class TestResults:
     subgoals: np.ndarray | None = None
     low_runs: int = 0
     low_successes: int = 0
+    extra: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass

@@ -123,7 +123,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         trainer.cfg.validate()
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    result = trainer.final_test(episodes=args.episodes, seed=args.seed, write=False)
+    result = trainer.final_test(episodes=args.episodes, seed=args.seed, write=False, stream=args.stream)
     result["test_options"] = agent
     if args.out:
         atomic_write_json(args.out, result)
@@ -351,6 +351,13 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--episodes", type=int, default=1000, help="test episodes (default 1000)")
     p.add_argument("--seed", type=int, default=None, help="seed of the test draws (default: the run's seed)")
     p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument(
+        "--stream",
+        choices=("test", "validation"),
+        default="test",
+        help="the test's draws (default), or validation draws, which leave out every task of the run's "
+        "test: choose options, margins and budgets on these",
+    )
     p.add_argument(
         "--set",
         action="append",

@@ -1,5 +1,10 @@
-"""The evaluation protocol: greedy test episodes on their own random stream,
-measured against the exact optimum."""
+"""The evaluation protocol: greedy episodes on random streams of their own, measured against the
+exact optimum.
+
+Three streams, none of them a training stream: the evaluations during training, the final test,
+and the validation draws on which any option, margin or budget is chosen. Validation draws leave
+out every (start, goal) pair of the run's own test draws, so a choice made on them is never made
+on a task it is reported on."""
 
 from __future__ import annotations
 
@@ -14,6 +19,8 @@ from subgoal.worlds.oracle import Oracle
 # Random-stream tags: evaluations and tests never draw from the training streams.
 EVAL_STREAM = 1
 TEST_STREAM = 2
+VALIDATION_STREAM = 3
+STREAMS = ("test", "validation")
 
 
 # What a test holds per episode until it is summarised (start, goal, the hierarchy's record of it):
@@ -31,14 +38,49 @@ def check_test_fits(n: int) -> None:
         )
 
 
+def final_test_draws(world: World, seed: int, n: int) -> tuple[np.ndarray, np.ndarray, np.random.Generator]:
+    """The test's ``n`` (start, goal) draws for ``seed``, and its stream as it stands after them."""
+    rng = np.random.default_rng([seed, TEST_STREAM])
+    starts, goals = world.sample_start_goal(rng, n)
+    return starts, goals, rng
+
+
+def validation_draws(
+    world: World, seed: int, n: int, test_episodes: int
+) -> tuple[np.ndarray, np.ndarray, np.random.Generator]:
+    """``n`` draws of the reset distribution on the validation stream of ``seed``, leaving out every
+    pair of that seed's ``test_episodes`` test draws; and the stream as it stands after them."""
+    test_starts, test_goals, _ = final_test_draws(world, seed, test_episodes)
+    taken = np.unique(test_starts * world.n_goals + test_goals)
+    if world.n_poses * (world.n_cells - 1) * (world.n_goals // world.n_cells) <= len(taken):
+        raise UsageError(
+            f"the test's {test_episodes:,} draws hold every task of {world.layout.name}: none is left to validate on"
+        )
+    rng = np.random.default_rng([seed, VALIDATION_STREAM])
+    starts, goals = np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+    while len(starts) < n:
+        s, g = world.sample_start_goal(rng, n)
+        fresh = ~np.isin(s * world.n_goals + g, taken)
+        starts, goals = np.concatenate([starts, s[fresh]]), np.concatenate([goals, g[fresh]])
+    return starts[:n], goals[:n], rng
+
+
 def evaluate(algo: Algorithm, world: World, oracle: Oracle, rng: np.random.Generator, n: int) -> dict[str, float]:
-    """Run ``n`` greedy episodes drawn from the reset distribution and summarise them.
+    """Run ``n`` greedy episodes drawn from the reset distribution on ``rng`` and summarise them."""
+    starts, goals = world.sample_start_goal(rng, n)
+    return evaluate_draws(algo, oracle, starts, goals, rng)
+
+
+def evaluate_draws(
+    algo: Algorithm, oracle: Oracle, starts: np.ndarray, goals: np.ndarray, rng: np.random.Generator
+) -> dict[str, float]:
+    """Greedy episodes from the given starts to the given goals, summarised; ``rng`` is the stream
+    of any randomness the episodes themselves need.
 
     ``steps_over_optimal`` is the mean, over successful episodes, of steps
     divided by that episode's optimal steps.
     """
-    check_test_fits(n)
-    starts, goals = world.sample_start_goal(rng, n)
+    check_test_fits(len(starts))
     res = algo.test(starts, goals, rng)
     optimal = oracle.steps(starts, goals)
     ok = res.success
@@ -54,4 +96,5 @@ def evaluate(algo: Algorithm, world: World, oracle: Oracle, rng: np.random.Gener
     if res.subgoals is not None:
         metrics["subgoals_per_episode"] = float(res.subgoals.mean())
         metrics["low_success"] = res.low_successes / res.low_runs if res.low_runs else float("nan")
+    metrics.update(res.extra)
     return metrics

@@ -39,7 +39,14 @@ from subgoal.experiments.files import (
 )
 from subgoal.experiments.machine import machine
 from subgoal.experiments.runs.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
-from subgoal.experiments.runs.evaluation import EVAL_STREAM, TEST_STREAM, evaluate
+from subgoal.experiments.runs.evaluation import (
+    EVAL_STREAM,
+    STREAMS,
+    evaluate,
+    evaluate_draws,
+    final_test_draws,
+    validation_draws,
+)
 from subgoal.experiments.runs.logs import csv_row, fmt, progress_bar, tensorboard
 from subgoal.experiments.runs.rundir import (
     MARKER,
@@ -370,20 +377,31 @@ class Trainer:
         append_text(self.out / DIAGNOSTICS_FILE, csv_row(["episode", *sorted(diagnostics)], row_out))
         return row
 
-    def final_test(self, episodes: int | None = None, seed: int | None = None, write: bool = True) -> dict:
-        """The final greedy test on its own stream; written to test.json."""
+    def final_test(
+        self, episodes: int | None = None, seed: int | None = None, write: bool = True, stream: str = "test"
+    ) -> dict:
+        """The final greedy test on its own stream, written to test.json; or, with
+        ``stream="validation"``, the same on validation draws (never written: choices are made on
+        them, results are not reported from them)."""
         n = self.cfg.protocol.test_episodes if episodes is None else episodes
         if n <= 0:
             raise UsageError(f"test episodes must be positive, got {n}")
+        if stream not in STREAMS:
+            raise UsageError(f"unknown stream {stream!r}; choose one of {', '.join(STREAMS)}")
         test_seed = self.cfg.seed if seed is None else seed
         check_seed(test_seed, "the test seed")
-        rng = np.random.default_rng([test_seed, TEST_STREAM])
+        if stream == "test":
+            starts, goals, rng = final_test_draws(self.world, test_seed, n)
+        else:
+            starts, goals, rng = validation_draws(self.world, test_seed, n, self.cfg.protocol.test_episodes)
+            write = False
         tic = time.perf_counter()
-        metrics = evaluate(self.algo, self.world, self.oracle, rng, n)
+        metrics = evaluate_draws(self.algo, self.oracle, starts, goals, rng)
         result = {
             "algo": self.cfg.algo,
             "env": self.cfg.env,
             "seed": self.cfg.seed,
+            "stream": stream,
             "test_seed": test_seed,
             "episodes_trained": self.episode,
             "test_episodes": n,
