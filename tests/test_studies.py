@@ -59,6 +59,16 @@ def test_expansion_names_every_trial():
     assert len(points.trials) == 4 and points.trials[2].config().agent.q.tau == 0.01
 
 
+def test_an_algorithm_may_run_with_its_own_preset_beside_its_default():
+    study = parse_study({**TINY, "algos": ["hierq", "hierq@three-levels"], "grid": [{"agent.alpha": 1.0}], "seeds": 1})
+    assert [t.name for t in study.trials] == [
+        "hierq-Empty-5x5-alpha=1.0-s0",
+        "hierq-Empty-5x5-preset=three-levels-alpha=1.0-s0",
+    ]
+    assert [t.config().agent.levels for t in study.trials] == [2, 3]
+    assert all(t.config().agent.alpha == 1.0 for t in study.trials)
+
+
 def test_every_bundled_study_parses():
     from importlib.resources import files
 
@@ -96,6 +106,7 @@ def test_the_thesis_studies_run_the_thesis_preset_and_quote_its_conclusion(name)
     [
         ({"colour": "red"}, "unknown study key 'colour'"),
         ({"algos": ["ppo"]}, "unknown algorithm 'ppo'"),
+        ({"algos": ["ddqn-her@levelled"]}, "ddqn-her has no preset 'levelled'"),
         ({"envs": ["Mars-9x9"]}, "unknown world"),
         ({"algos": []}, "empty grid"),
         ({"grid": {"agent.q.lr": []}}, "non-empty lists"),

@@ -112,8 +112,8 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
     "hierq": AlgorithmEntry(
         HierQ,
         HierQConfig,
-        {"default": {}},
-        "HierQ: tabular Hierarchical Actor-Critic, 2 or 3 levels of Q-tables over cells (--set agent.levels=3)",
+        {"default": {}, "three-levels": {"agent.levels": 3}},
+        "HierQ: tabular Hierarchical Actor-Critic, 2 or 3 levels of Q-tables over cells (--preset three-levels)",
     ),
 }
 

@@ -5,7 +5,7 @@ A study file::
 
     name: radius                       # required
     description: RCVL vicinity radius (thesis §5.3.1, Table 5.2)
-    algos: [rcvl]                      # required
+    algos: [rcvl, hierq@three-levels]  # required; NAME@PRESET runs that algorithm with its own preset
     envs: [FourRooms-15x15]            # required
     seeds: 3                           # a count (0..n-1) or a list
     seeds_per_algo: {rcvl: 5}          # optional, overrides seeds per algorithm
@@ -180,9 +180,14 @@ def _header(spec: dict, source: str) -> tuple[list[str], list[str]]:
     algos, envs = spec["algos"], spec["envs"]
     if not isinstance(algos, list) or not algos or not isinstance(envs, list) or not envs:
         raise UsageError(f"{source}: 'algos' and 'envs' must be non-empty lists (an empty grid runs nothing)")
-    for algo in algos:
-        if not isinstance(algo, str) or algo not in ALGORITHMS:
-            raise UsageError(f"{source}: unknown algorithm {algo!r}; choose from {', '.join(ALGORITHMS)}")
+    for entry in algos:
+        algo, _, preset = str(entry).partition("@")
+        if not isinstance(entry, str) or algo not in ALGORITHMS:
+            raise UsageError(f"{source}: unknown algorithm {entry!r}; choose from {', '.join(ALGORITHMS)}")
+        if preset and preset not in ALGORITHMS[algo].presets:
+            raise UsageError(
+                f"{source}: {algo} has no preset {preset!r} (its presets: {', '.join(ALGORITHMS[algo].presets)})"
+            )
     if not all(isinstance(e, str) for e in envs):
         raise UsageError(f"{source}: 'envs' must list world names or map files")
     try:
@@ -225,17 +230,22 @@ def _expand(spec: dict, source: str, algos: list[str], envs: list[str], points: 
         if not isinstance(mapping, dict) or not all(isinstance(k, str) for k in mapping):
             raise UsageError(f"{source}: '{name}' must be a mapping of config keys")
     trials: list[Trial] = []
-    for algo, env, point in itertools.product(algos, envs, points):
+    for entry, env, point in itertools.product(algos, envs, points):
+        algo, _, own_preset = entry.partition("@")
         settings = {k: v for k, v in point if k != "preset"}
-        preset = dict(point).get("preset", spec.get("preset", "default"))
+        if own_preset and "preset" in dict(point):
+            raise UsageError(f"{source}: {entry} names its preset, so a grid point cannot name another")
+        preset = dict(point).get("preset", own_preset or spec.get("preset", "default"))
         if not isinstance(preset, str):
             raise UsageError(f"{source}: a preset must be a name, got {preset!r}")
-        own = algo_set.get(algo) or {}
+        own = algo_set.get(entry, algo_set.get(algo)) or {}
         if not isinstance(own, dict):
-            raise UsageError(f"{source}: algo_set.{algo} must be a mapping of config keys")
+            raise UsageError(f"{source}: algo_set.{entry} must be a mapping of config keys")
         overrides = {**common, **own, **settings}
-        label = "-".join([algo, Path(env).stem] + [f"{_short_key(k)}={_slug(v)}" for k, v in point])
-        for seed in per_algo.get(algo, seeds):
+        parts = [f"preset={own_preset}"] if own_preset else []
+        parts += [f"{_short_key(k)}={_slug(v)}" for k, v in point]
+        label = "-".join([algo, Path(env).stem, *parts])
+        for seed in per_algo.get(entry, per_algo.get(algo, seeds)):
             trials.append(
                 Trial(
                     name=f"{label}-s{seed}",
