@@ -16,6 +16,7 @@ nav:
       - Worlds: worlds.md
       - Configuration: configuration.md
       - Studies: studies.md
+      - Peers (SoRB, HierQ): peers.md
       - Python API: api.md
   - Results:
       - Overview: results/index.md
