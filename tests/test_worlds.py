@@ -43,6 +43,12 @@ def world(name: str, goal_mode: str = "pose") -> World:
         ("BraidMaze-21x21-s0", 253),  # the same 121 rooms, dead ends opened
         ("BraidMaze-21x21-s1", 253),
         ("BraidMaze-21x21-s2", 254),
+        ("Spiral-15x15", 127),  # one corridor: about half the cells
+        ("Spiral-21x21", 241),
+        ("Spiral-31x31", 511),
+        ("RoomGrid-23x23-s0", 416),  # 16 rooms of 25 cells, 15 doors of a tree and the extra ones
+        ("RoomGrid-23x23-s1", 416),
+        ("RoomGrid-23x23-s2", 417),
     ],
 )
 def test_free_cells_of_every_world(name, cells):
@@ -50,7 +56,7 @@ def test_free_cells_of_every_world(name, cells):
 
 
 def test_every_registered_world_is_in_the_cell_table():
-    assert len(WORLDS) == 22
+    assert len(WORLDS) == 28
 
 
 def test_four_rooms_15_walls_and_doors():
@@ -358,3 +364,23 @@ def test_a_map_file_registers_with_gymnasium(tmp_path):
     (other / "mymap.txt").write_text(path.read_text())
     with pytest.raises(ValueError, match="already registered"):
         register_world(str(other / "mymap.txt"))
+
+
+@pytest.mark.parametrize("size", [15, 21, 31])
+def test_a_spiral_is_one_corridor_from_its_corner_to_its_centre(size):
+    layout = resolve_layout(f"Spiral-{size}x{size}")
+    free = ~layout.walls
+    padded = np.pad(free, 1)
+    neighbours = padded[:-2, 1:-1].astype(int) + padded[2:, 1:-1] + padded[1:-1, :-2] + padded[1:-1, 2:]
+    degree = neighbours[free]
+    assert degree.max() == 2 and (degree == 1).sum() == 2  # a path: two ends, no branch, no loop
+    assert free[0, 0] and neighbours[0, 0] == 1  # it begins in the corner
+
+
+def test_room_grids_differ_by_seed_and_keep_every_room_reachable():
+    layouts = [resolve_layout(f"RoomGrid-23x23-s{k}") for k in range(3)]
+    assert len({layout.to_ascii() for layout in layouts}) == 3
+    assert resolve_layout("RoomGrid-23x23-s1").to_ascii() == layouts[1].to_ascii()
+    for layout in layouts:
+        world = World(layout, "position")
+        assert np.isfinite(Oracle(world).summary().mean_steps_pose_goal)  # no task without a path

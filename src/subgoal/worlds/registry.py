@@ -17,6 +17,7 @@ from pathlib import Path
 
 import gymnasium as gym
 
+from subgoal.worlds.families import room_grid_from_name, spiral_map
 from subgoal.worlds.layout import Layout, empty_map, four_rooms_map, rooms_map
 from subgoal.worlds.mazes import MAZE_NAME, check_maze, maze_map
 
@@ -67,6 +68,17 @@ def _catalogue() -> dict[str, WorldSpec]:
         specs.append(WorldSpec(f"FourRooms-{n}x{n}", lambda n=n: four_rooms_map(n), note="beyond the thesis"))
     for n in (17, 23):
         specs.append(WorldSpec(f"NineRooms-{n}x{n}", lambda n=n: rooms_map(n, 3), note="beyond the thesis"))
+    for n in (15, 21, 31):
+        specs.append(
+            WorldSpec(f"Spiral-{n}x{n}", lambda n=n: spiral_map(n), note="one winding corridor, beyond the thesis")
+        )
+    for k in range(3):
+        name = f"RoomGrid-23x23-s{k}"
+        specs.append(
+            WorldSpec(
+                name, lambda name=name: room_grid_from_name(name), note="4x4 rooms, random doors, beyond the thesis"
+            )
+        )
     note = "generated: any odd size and seed, Maze-WxH-sSEED (perfect) or BraidMaze-WxH-sSEED (no dead ends)"
     for name in ("Maze-11x11-s0", *(f"{kind}-21x21-s{k}" for kind in ("Maze", "BraidMaze") for k in range(3))):
         specs.append(WorldSpec(name, lambda name=name: maze_map(name), note=note))
