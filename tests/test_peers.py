@@ -79,9 +79,18 @@ def test_sorb_beats_its_own_low_level_on_four_rooms(tmp_path):
     assert result["success_rate"] >= alone["success_rate"] + 0.1
 
 
-@pytest.mark.parametrize("algo, sets", [("sorb", ()), ("hierq", ()), ("hierq", ("agent.levels=3",))])
-def test_a_peer_resumes_bit_exactly(tmp_path, algo, sets):
-    cfg = _config(algo, "Empty-5x5", 150, *sets, "protocol.test_at=[100]")
+@pytest.mark.parametrize(
+    "algo, env, sets",
+    [
+        ("sorb", "Empty-5x5", ()),
+        ("hierq", "Empty-5x5", ()),
+        ("hierq", "Empty-5x5", ("agent.levels=3",)),
+        ("hierq", "Empty-5x5-slip25", ()),
+        ("rcvl", "Empty-5x5-slip25", ()),
+    ],
+)
+def test_a_peer_resumes_bit_exactly(tmp_path, algo, env, sets):
+    cfg = _config(algo, env, 150, *sets, "protocol.test_at=[100]")
     reference = Trainer.create(cfg, tmp_path / "whole", quiet=True)
     expected = reference.train()
     out = tmp_path / "stopped"
@@ -124,3 +133,13 @@ def test_eval_on_the_validation_stream_says_so_and_writes_nothing(tmp_path, caps
     result = json.loads(capsys.readouterr().out)
     assert result["stream"] == "validation" and result["test_episodes"] == 100
     assert (run / "test.json").read_text() == saved
+
+
+def test_a_test_in_a_slippery_world_slips_on_its_own_stream(tmp_path):
+    run = tmp_path / "run"
+    Trainer.create(_config("ddqn-her", "FourRooms-10x10-slip25", 50), run, quiet=True).train()
+    trainer = Trainer.load(run, quiet=True)
+    training_stream = trainer.algo.rngs["slip"].bit_generator.state
+    first, second = (trainer.final_test(write=False) for _ in range(2))
+    assert trainer.algo.rngs["slip"].bit_generator.state == training_stream
+    assert outcome(first) == outcome(second)

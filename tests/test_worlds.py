@@ -384,3 +384,39 @@ def test_room_grids_differ_by_seed_and_keep_every_room_reachable():
     for layout in layouts:
         world = World(layout, "position")
         assert np.isfinite(Oracle(world).summary().mean_steps_pose_goal)  # no task without a path
+
+
+def test_a_slippery_world_is_named_by_its_probability_and_keeps_its_layout():
+    from subgoal.worlds import world_name, world_slip
+
+    assert world_name("subgoal/FourRooms-15x15-slip25-v0") == "FourRooms-15x15-slip25"
+    assert world_slip("FourRooms-15x15-slip25") == 0.25 and world_slip("FourRooms-15x15") == 0.0
+    assert resolve_layout("BraidMaze-21x21-s1-slip10").to_ascii() == resolve_layout("BraidMaze-21x21-s1").to_ascii()
+    for bad in ("FourRooms-15x15-slip0", "FourRooms-15x15-slip100", "Mars-slip25"):
+        with pytest.raises(ValueError, match="unknown world"):
+            world_name(bad)
+
+
+def test_a_slip_replaces_the_action_at_its_rate_and_only_then():
+    world = World(resolve_layout("Empty-15x15"), "pose", slip=0.3)
+    world.slip_rng = np.random.default_rng(0)
+    actions = np.full(30_000, FORWARD)
+    moved = world.slipped_all(actions)
+    # a slip draws among all three actions, so a third of the slips keep forward
+    assert abs((moved != FORWARD).mean() - 0.3 * 2 / 3) < 0.01
+    deterministic = World(resolve_layout("Empty-15x15"), "pose")
+    assert deterministic.slipped_all(actions) is actions  # no stream needed, nothing drawn
+
+
+def test_a_slippery_gym_env_is_reproducible_from_its_seed():
+    trajectories = []
+    from subgoal.worlds import register_world
+
+    for _ in range(2):
+        env = gym.make(register_world("Empty-15x15-slip25"))
+        env.reset(seed=3)
+        trajectories.append([tuple(env.step(FORWARD)[0]["state"]) for _ in range(30)])
+    assert trajectories[0] == trajectories[1]
+    plain = gym.make("subgoal/Empty-15x15-v0")
+    plain.reset(seed=3)
+    assert trajectories[0] != [tuple(plain.step(FORWARD)[0]["state"]) for _ in range(30)]

@@ -84,10 +84,12 @@ class Algorithm(ABC):
     def __init__(self, world: World, cfg: Any, seed: int):
         self.world = world
         self.cfg = cfg
-        streams = np.random.SeedSequence(seed).spawn(4)
+        streams = np.random.SeedSequence(seed).spawn(5)
         self.rngs: dict[str, np.random.Generator] = {
             name: np.random.default_rng(s) for name, s in zip(("episodes", "explore", "replay", "high"), streams)
         }
+        if world.slip:  # a stream of its own, so that a deterministic world's streams stay as they are
+            self.rngs["slip"] = world.slip_rng = np.random.default_rng(streams[4])
         torch.manual_seed(seed)
 
     @abstractmethod

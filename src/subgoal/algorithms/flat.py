@@ -70,10 +70,10 @@ class FlatDDQN(Algorithm):
         random_action = rng.integers(N_ACTIONS, size=limit).tolist()
 
         poses, actions = [start], []
-        pose, success = start, False
+        pose, success, slip = start, False, world.slip
         for t in range(limit):
             action = random_action[t] if explore[t] else greedy[pose]
-            pose = self._next[pose][action]
+            pose = self._next[pose][world.slipped(action) if slip else action]
             actions.append(action)
             poses.append(pose)
             if self._goal_of[pose] == goal:
@@ -104,7 +104,7 @@ class FlatDDQN(Algorithm):
         success = np.zeros(n, dtype=bool)
         active = np.arange(n)
         for _ in range(world.max_steps):
-            actions = self.q.greedy(poses[active], goals[active])
+            actions = world.slipped_all(self.q.greedy(poses[active], goals[active]))
             poses[active] = world.next_pose[poses[active], actions]
             steps[active] += 1
             reached = world.goal_of_pose(poses[active]) == goals[active]
@@ -119,7 +119,7 @@ class FlatDDQN(Algorithm):
         greedy = self.q.greedy_table(goal)
         poses, pose = [start], start
         for _ in range(self.world.max_steps):
-            pose = self._next[pose][greedy[pose]]
+            pose = self._next[pose][self.world.slipped(greedy[pose]) if self.world.slip else greedy[pose]]
             poses.append(pose)
             if self._goal_of[pose] == goal:
                 break

@@ -220,7 +220,8 @@ class _Episode:
             cell = pose // N_DIRS
             if level == 0:
                 action = self._choose(0, pose, goal, tested)
-                next_pose = int(self.world.next_pose[pose, action])
+                moved = self.world.slipped(action) if self.world.slip else action
+                next_pose = int(self.world.next_pose[pose, moved])
                 self.steps += 1
                 own.states.append(pose)
                 own.actions.append(action)

@@ -169,7 +169,8 @@ class SoRB(FlatDDQN):
         active = np.arange(n)
         for _ in range(world.max_steps):
             targets = np.array([plans[k][0] for k in active], dtype=np.int64)
-            poses[active] = world.next_pose[poses[active], self.q.greedy(poses[active], targets)]
+            actions = world.slipped_all(self.q.greedy(poses[active], targets))
+            poses[active] = world.next_pose[poses[active], actions]
             steps[active] += 1
             leg_steps[active] += 1
             achieved = world.goal_of_pose(poses[active])

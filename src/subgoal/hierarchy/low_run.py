@@ -91,7 +91,7 @@ class LowLevel:
         arrived, key = (self.cell_of, target_cell) if target_cell is not None else (self.goal_of, target)
         poses, actions = [start], []
         pose, forwards, achieved = start, 0, False
-        nxt, act = self.world.next_pose, self.learner.act
+        nxt, act, slip = self.world.next_pose, self.learner.act, self.world.slip
         taken: dict[int, set[int]] | None = {} if break_loops else None
         while len(actions) < max_actions and forwards < horizon:
             if rng is not None and rng.random() < epsilon:
@@ -102,7 +102,7 @@ class LowLevel:
                 tried = taken.setdefault(pose, set())
                 action = act(pose, target, tried)
                 tried.add(action)
-            pose = int(nxt[pose, action])
+            pose = int(nxt[pose, self.world.slipped(action) if slip else action])
             actions.append(action)
             poses.append(pose)
             if record is not None:

@@ -14,6 +14,7 @@ from subgoal.worlds.registry import (
     register_world,
     resolve_layout,
     world_name,
+    world_slip,
 )
 
 __all__ = [
@@ -37,4 +38,5 @@ __all__ = [
     "register_world",
     "resolve_layout",
     "world_name",
+    "world_slip",
 ]

@@ -9,6 +9,8 @@ on these ids; coordinates appear only at the edges (observations, pictures).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Literal
 
 import numpy as np
@@ -36,11 +38,20 @@ class World:
         pose_xyd: (n_poses, 3) int array, the (x, y, dir) of every pose id.
         next_pose: (n_poses, 3) int array, the pose after each action.
         max_steps: Truncation limit of an episode, ``layout.step_limit`` unless given.
+        slip: The probability that an action is replaced by one drawn uniformly from all three
+            (a slippery world, as HRAC's maze with 0.25); 0 for the deterministic world. The
+            transition table stays the deterministic part, and so does the oracle.
+        slip_rng: The stream slips are drawn from: the algorithm's own while it trains, the
+            evaluation's during a test (``slips_from``).
     """
 
-    def __init__(self, layout: Layout, goal_mode: GoalMode = "pose", max_steps: int | None = None):
+    def __init__(self, layout: Layout, goal_mode: GoalMode = "pose", max_steps: int | None = None, slip: float = 0.0):
         if goal_mode not in GOAL_MODES:
             raise ValueError(f"unknown goal mode {goal_mode!r}; choose one of {', '.join(GOAL_MODES)}")
+        if not 0.0 <= slip < 1.0:
+            raise ValueError(f"slip must lie in [0, 1), got {slip}")
+        self.slip = float(slip)
+        self.slip_rng: np.random.Generator | None = None
         self.layout = layout
         self.goal_mode: GoalMode = goal_mode
         self.max_steps = int(max_steps) if max_steps is not None else layout.step_limit
@@ -72,6 +83,32 @@ class World:
             [cell * N_DIRS + (direction - 1) % N_DIRS, cell * N_DIRS + (direction + 1) % N_DIRS, forward]
         )
         self.next_pose.setflags(write=False)
+
+    # --- slips ---------------------------------------------------------------
+    def slipped(self, action: int) -> int:
+        """The action the world carries out for ``action``: itself, or with probability ``slip`` one
+        drawn uniformly (call only when ``slip`` is set)."""
+        rng = self.slip_rng
+        if rng.random() < self.slip:
+            return int(rng.integers(N_ACTIONS))
+        return action
+
+    def slipped_all(self, actions: np.ndarray) -> np.ndarray:
+        """``slipped`` for a batch of actions; the actions themselves in a deterministic world."""
+        if not self.slip:
+            return actions
+        rng = self.slip_rng
+        slips = rng.random(len(actions)) < self.slip
+        return np.where(slips, rng.integers(N_ACTIONS, size=len(actions)), actions)
+
+    @contextmanager
+    def slips_from(self, rng: np.random.Generator) -> Iterator[None]:
+        """Draw slips from ``rng`` inside the block (a test's own stream), then from the stream before."""
+        before, self.slip_rng = self.slip_rng, rng
+        try:
+            yield
+        finally:
+            self.slip_rng = before
 
     # --- goals -------------------------------------------------------------
     @property

@@ -32,6 +32,8 @@ class GridEnv(gym.Env):
         goal_mode: ``"pose"`` (x, y, dir goals, the thesis) or ``"position"``
             (x, y goals, the original environment and LRGP).
         max_steps: Truncation limit; default 4 * (width + height), 120 at 15x15.
+        slip: The probability that an action is replaced by a uniformly drawn one (drawn from the
+            environment's ``np_random``); a ``-slipNN`` world name sets it.
         render_mode: ``None`` or ``"rgb_array"``.
         tile_size: Pixels per cell in rendered frames.
 
@@ -49,12 +51,13 @@ class GridEnv(gym.Env):
         max_steps: int | None = None,
         render_mode: str | None = None,
         tile_size: int = 32,
+        slip: float = 0.0,
     ):
         if isinstance(layout, str):
             layout = Layout.from_ascii(layout)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render mode {render_mode!r}; only 'rgb_array' is supported")
-        self.world = World(layout, goal_mode, max_steps)
+        self.world = World(layout, goal_mode, max_steps, slip)
         self.render_mode = render_mode
         self.tile_size = tile_size
         w, h = layout.width, layout.height
@@ -77,6 +80,7 @@ class GridEnv(gym.Env):
     # --- Gymnasium API -------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self.world.slip_rng = self.np_random  # a slippery world slips on the environment's own stream
         options = options or {}
         unknown = set(options) - {"start", "goal"}
         if unknown:
@@ -105,7 +109,7 @@ class GridEnv(gym.Env):
             a = -1
         if not 0 <= a < N_ACTIONS:  # a negative index would otherwise pick an action from the end
             raise ValueError(f"action {action!r} is not in the action space Discrete({N_ACTIONS})")
-        self.pose = pose = self._next[self.pose][a]
+        self.pose = pose = self._next[self.pose][self.world.slipped(a) if self.world.slip else a]
         self.steps += 1
         terminated = self._goal_of_pose[pose] == self.goal
         truncated = self.steps >= self.world.max_steps and not terminated

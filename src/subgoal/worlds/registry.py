@@ -10,6 +10,7 @@ world too.
 from __future__ import annotations
 
 import difflib
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
@@ -94,6 +95,21 @@ def _layout(name: str) -> Layout:
     return Layout.from_ascii(text, name=name)
 
 
+# A slippery world: any registered world's name with -slipNN, every action replaced with probability NN%.
+SLIP_SUFFIX = re.compile(r"(?P<base>.+)-slip(?P<percent>[1-9][0-9]?)")
+
+
+def split_slip(name: str) -> tuple[str, float]:
+    """A world name without its ``-slipNN`` suffix, and the slip probability it names (0 without)."""
+    match = SLIP_SUFFIX.fullmatch(name)
+    return (match["base"], int(match["percent"]) / 100) if match else (name, 0.0)
+
+
+def world_slip(name: str) -> float:
+    """The slip probability of a world name (0 for a deterministic world or a map file)."""
+    return 0.0 if is_map_path(name) else split_slip(world_name(name))[1]
+
+
 def world_name(name: str) -> str:
     """The short name for a short name, a ``subgoal/`` id or an original id."""
     short = name
@@ -103,6 +119,9 @@ def world_name(name: str) -> str:
         short = short[len(ORIGINAL_PREFIX) :]
     if short.endswith("-v0"):
         short = short[:-3]
+    base, slip = split_slip(short)
+    if slip and not name.startswith(ORIGINAL_PREFIX):
+        return f"{world_name(base)}-slip{round(slip * 100)}"
     if short in WORLDS and (not name.startswith(ORIGINAL_PREFIX) or WORLDS[short].original):
         return short
     maze = MAZE_NAME.fullmatch(short)
@@ -123,7 +142,7 @@ def resolve_layout(name: str) -> Layout:
     """A layout from any world name, or from a path to an ASCII map file."""
     if is_map_path(name):
         return Layout.from_file(name)
-    return _layout(world_name(name))
+    return _layout(split_slip(world_name(name))[0])
 
 
 def register_world(name: str) -> str:
@@ -150,6 +169,7 @@ def make_env(world: str, **kwargs) -> gym.Env:
     """The environment behind a registered id (Gymnasium's entry point)."""
     from subgoal.worlds.env import GridEnv
 
+    kwargs.setdefault("slip", world_slip(world))
     return GridEnv(resolve_layout(world), **kwargs)
 
 

@@ -81,7 +81,8 @@ def evaluate_draws(
     divided by that episode's optimal steps.
     """
     check_test_fits(len(starts))
-    res = algo.test(starts, goals, rng)
+    with algo.world.slips_from(rng):
+        res = algo.test(starts, goals, rng)
     optimal = oracle.steps(starts, goals)
     ok = res.success
     metrics = {

@@ -59,7 +59,7 @@ from subgoal.experiments.runs.rundir import (
     write_marker,
 )
 from subgoal.inputs import MAP_BYTES
-from subgoal.worlds import Oracle, World, check_run_fits, is_map_path, resolve_layout
+from subgoal.worlds import Oracle, World, check_run_fits, is_map_path, resolve_layout, world_slip
 from subgoal.worlds.layout import Layout
 
 METRIC_COLUMNS = [
@@ -115,7 +115,7 @@ def run_layout(cfg: TrainConfig, out: Path | None = None) -> Layout:
 
 def make_world(cfg: TrainConfig) -> World:
     """The world a run's configuration names (a map file: as it is on disk now)."""
-    return World(run_layout(cfg), cfg.agent.goal_mode, cfg.protocol.max_episode_steps)
+    return World(run_layout(cfg), cfg.agent.goal_mode, cfg.protocol.max_episode_steps, world_slip(cfg.env))
 
 
 def identity(cfg: TrainConfig, world: World) -> dict:
@@ -152,7 +152,7 @@ class Trainer:
         threadpool_limits(cfg.protocol.torch_threads, user_api="blas")  # OpenBLAS would take every core
         layout = layout or run_layout(cfg, self.out)
         check_run_fits(layout, cfg.algo)
-        self.world = World(layout, cfg.agent.goal_mode, cfg.protocol.max_episode_steps)
+        self.world = World(layout, cfg.agent.goal_mode, cfg.protocol.max_episode_steps, world_slip(cfg.env))
         self.oracle = Oracle(self.world)
         self.algo = build_algorithm(cfg.algo, self.world, cfg.agent, cfg.seed)
         self.episode = 0
@@ -401,7 +401,7 @@ class Trainer:
             "algo": self.cfg.algo,
             "env": self.cfg.env,
             "seed": self.cfg.seed,
-            "stream": stream,
+            **({"stream": stream} if stream != "test" else {}),  # test.json keeps its fields
             "test_seed": test_seed,
             "episodes_trained": self.episode,
             "test_episodes": n,
