@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from helpers import outcome
 
+from subgoal.algorithms.flat import FlatDDQN
 from subgoal.cli import main
 from subgoal.experiments.config import parse_set
 from subgoal.experiments.runs.checkpoint import latest_checkpoint
@@ -68,15 +69,17 @@ def test_a_peer_learns_a_small_world(tmp_path, algo, env, episodes, sets, thresh
     assert result["success_rate"] >= threshold
 
 
-def test_sorb_beats_its_own_low_level_on_four_rooms(tmp_path):
+def test_sorb_beats_its_own_low_level_and_without_edges_is_that_low_level(tmp_path):
     run = tmp_path / "sorb"
     result = Trainer.create(_config("sorb", "FourRooms-10x10", 1000), run, quiet=True).train()
     assert result["graph_nodes"] > 0 and result["graph_edges"] > 0 and result["planning_wall_seconds_per_episode"] > 0
     trainer = Trainer.load(run, quiet=True)
-    trainer.cfg.agent.max_dist = 0.5  # below one step: no edge, every episode goes straight to its goal
-    alone = trainer.final_test(write=False)
-    assert alone["subgoals_per_episode"] == 0
-    assert result["success_rate"] >= alone["success_rate"] + 0.1
+    starts, goals, rng = final_test_draws(trainer.world, 0, 200)
+    alone = FlatDDQN.test(trainer.algo, starts, goals, rng)  # the same network, walking straight to the goal
+    trainer.cfg.agent.max_dist = 1e-9  # no edge, no leg short enough: every episode walks straight
+    unplanned = trainer.algo.test(starts, goals, rng)
+    assert (unplanned.steps == alone.steps).all() and unplanned.subgoals.sum() == 0
+    assert result["success_rate"] >= alone.success.mean() + 0.1
 
 
 @pytest.mark.parametrize(

@@ -9,8 +9,9 @@ relabelling, and learns nothing of the graph. Evaluation and test episodes plan:
    steps), cut beyond ``max_dist``; all shortest paths (``hierarchy/waypoint_graph.py``);
 3. per episode: the shortest plan start -> nodes -> goal, or straight to the goal when that leg is
    shorter or no plan exists;
-4. the low level walks to each waypoint in turn (greedy); a leg that takes more than twice
-   ``max_dist`` steps is missed, and the episode plans again from where it stands.
+4. the low level walks to each waypoint in turn (greedy); a planned leg that takes more than
+   twice ``max_dist`` steps is missed, and the episode plans again from where it stands. An
+   episode with no plan walks straight to its goal and is not replanned.
 
 The paper's agent estimates distances with a distributional critic ensemble; ours reads the
 DDQN's value, the same low level the thesis's hierarchies use.
@@ -27,9 +28,10 @@ import numpy as np
 
 from subgoal.algorithms.base import SUCCESS, TIMEOUT, TestResults, Trace
 from subgoal.algorithms.flat import FlatConfig, FlatDDQN
+from subgoal.algorithms.hierarchical import SubgoalMatch
 from subgoal.algorithms.options import option
 from subgoal.hierarchy.waypoint_graph import WaypointGraph
-from subgoal.worlds.core import World
+from subgoal.worlds.core import N_DIRS, World
 from subgoal.worlds.oracle import Oracle
 
 EdgeSource = Literal["value", "oracle"]
@@ -49,11 +51,14 @@ class SoRBConfig(FlatConfig):
             in primitive steps; sized with the world like H_h.
         edges: ``"value"``: the low level's estimate; ``"oracle"``: exact shortest steps, an upper
             bound for any planner over these nodes, never a row of its own.
+        waypoint_match: When a waypoint counts as reached: ``"pose"``, its exact state (a node is
+            a state), or ``"cell"``, any direction on its cell. The goal always needs its own.
     """
 
     max_nodes: int = 1000
     max_dist: float = option(THESIS_WORLD_MAX_DIST, test_time=True)
     edges: EdgeSource = option("value", test_time=True)
+    waypoint_match: SubgoalMatch = option("pose", test_time=True)
 
     def validate(self) -> None:
         super().validate()
@@ -107,8 +112,11 @@ class SoRB(FlatDDQN):
         legs = self._leg_steps(np.repeat(nodes, n), np.tile(goals, n)).reshape(n, n)
         return nodes, WaypointGraph(legs, self.cfg.max_dist)
 
-    def _plans(self, nodes: np.ndarray, graph: WaypointGraph, poses: np.ndarray, goals: np.ndarray) -> list[list[int]]:
-        """Each episode's waypoints as goal ids, its own goal last."""
+    def _plans(
+        self, nodes: np.ndarray, graph: WaypointGraph, poses: np.ndarray, goals: np.ndarray
+    ) -> list[tuple[list[int], bool]]:
+        """Each episode's waypoints as goal ids, its own goal last, and whether the plan is the
+        graph's (or the direct leg within ``max_dist``) rather than the fallback straight to the goal."""
         n, b = len(nodes), len(poses)
         node_goals = self.world.goal_of_pose(nodes)
         to_nodes = self._leg_steps(np.repeat(poses, n), np.tile(node_goals, b)).reshape(b, n)
@@ -117,11 +125,19 @@ class SoRB(FlatDDQN):
         here = self.world.goal_of_pose(poses)
         plans = []
         for k in range(b):
-            path, _ = graph.plan(to_nodes[k], from_nodes[k], direct[k])
+            path, length = graph.plan(to_nodes[k], from_nodes[k], direct[k])
             # the replay holds the state itself and the goal as nodes: neither is a waypoint
             route = [int(g) for g in node_goals[path] if g != here[k] and g != goals[k]]
-            plans.append(route + [int(goals[k])])
+            plans.append((route + [int(goals[k])], bool(np.isfinite(length))))
         return plans
+
+    def _follow(
+        self, plans: list[tuple[list[int], bool]], episodes: np.ndarray, patience: np.ndarray
+    ) -> list[list[int]]:
+        """The routes of ``plans``, setting each episode's patience for its legs."""
+        for k, (_, guided) in zip(episodes.tolist(), plans):
+            patience[k] = 2 * math.ceil(self.cfg.max_dist) if guided else np.inf
+        return [route for route, _ in plans]
 
     # --- greedy episodes ------------------------------------------------------------
     def test(self, starts: np.ndarray, goals: np.ndarray, rng: np.random.Generator) -> TestResults:
@@ -158,10 +174,13 @@ class SoRB(FlatDDQN):
         success = np.zeros(n, dtype=bool)
         waypoints = np.zeros(n, dtype=np.int64)
         legs = reached_legs = replans = 0
-        patience = 2 * math.ceil(self.cfg.max_dist)
+        # a planned leg that takes over twice the longest edge is missed; the fallback straight to
+        # the goal is never replanned (with no edge at all, SoRB is its low level alone)
+        patience = np.full(n, np.inf)
+        by_cell = self.cfg.waypoint_match == "cell"
 
         tic = time.perf_counter()
-        plans = self._plans(nodes, graph, poses, goals)
+        plans = self._follow(self._plans(nodes, graph, poses, goals), np.arange(n), patience)
         planning += time.perf_counter() - tic
         waypoints += [len(p) - 1 for p in plans]
         frames = [(int(poses[0]), plans[0][:-1])] if record else []
@@ -175,7 +194,10 @@ class SoRB(FlatDDQN):
             leg_steps[active] += 1
             achieved = world.goal_of_pose(poses[active])
             at_goal = achieved == goals[active]
-            at_waypoint = (achieved == targets) & ~at_goal
+            if by_cell:
+                at_waypoint = (poses[active] // N_DIRS == world.goal_cell(targets)) & ~at_goal
+            else:
+                at_waypoint = (achieved == targets) & ~at_goal
             success[active[at_goal]] = True
             if record and (at_waypoint[0] or at_goal[0]):
                 solution.append(int(poses[0]))
@@ -188,10 +210,10 @@ class SoRB(FlatDDQN):
             if record:
                 frames.append((int(poses[0]), plans[0][:-1]))
             active = active[~at_goal]
-            missed = active[leg_steps[active] > patience]
+            missed = active[leg_steps[active] > patience[active]]
             if len(missed):
                 tic = time.perf_counter()
-                fresh = self._plans(nodes, graph, poses[missed], goals[missed])
+                fresh = self._follow(self._plans(nodes, graph, poses[missed], goals[missed]), missed, patience)
                 planning += time.perf_counter() - tic
                 for k, plan in zip(missed.tolist(), fresh):
                     plans[k] = plan
