@@ -382,3 +382,14 @@ def test_three_seeds_are_shown_as_their_range_not_as_an_interval():
     assert _fmt(interval_estimates({"a": np.array([0.5])})["a"], values=[0.5]) == "0.500"  # one seed: no range
     five = [0.96, 0.97, 0.98, 0.99, 1.0]
     assert "[" in _cell(five, np.random.default_rng(0)) and "seeds" not in _cell(five, np.random.default_rng(0))
+
+
+def test_a_report_of_a_graph_planner_gives_its_graph_and_planning_time(tmp_path, capsys):
+    spec = {**TINY, "algos": ["sorb", "ddqn-her"], "seeds": 1}
+    spec.pop("grid")
+    path = write_study(tmp_path, spec)
+    assert main(["study", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
+    report = (tmp_path / "out" / "report.md").read_text()
+    planner = report.split("The graph planners' final tests")[1].split("\n\n")[1].splitlines()
+    assert planner[0].startswith("| condition | graph nodes | graph edges | planning s / episode")
+    assert [row.split(" | ")[0] for row in planner[2:]] == ["| sorb-Empty-5x5"]  # the flat baseline has no graph

@@ -128,6 +128,7 @@ def study_report(study_dir: Path) -> str:
     lines = _header(study_dir, study, results)
     lines += _condition_table(study_dir, study, by_condition, runs, adopted, differing)
     lines += _differences_note(differing)
+    lines += _planner_table(by_condition)
     lines += _comparisons_by_world(by_condition, runs)
     lines += _claims_section(study_dir, study, by_condition, runs)
     lines += _figure(study_dir, by_condition, runs)
@@ -227,6 +228,32 @@ def _condition_table(study_dir: Path, study: Study, by_condition, runs, adopted,
             + (f"| {_mean_of_finite([final_vicinity[t.name] for t, _ in rows])} " if vicinity else "")
             + f"| {thesis.get(condition, '–')} |"
         )
+    return lines
+
+
+PLANNER_FIGURES = {
+    "graph_nodes": ("graph nodes", "{:,.0f}"),
+    "graph_edges": ("graph edges", "{:,.0f}"),
+    "planning_wall_seconds_per_episode": ("planning s / episode", "{:.4f}"),
+    "replans_per_episode": ("replans / episode", "{:.2f}"),
+}
+
+
+def _planner_table(by_condition) -> list[str]:
+    """The graph planners' own figures of their final tests (SoRB), mean over seeds."""
+    planned = {c: [r for _, r in rows] for c, rows in by_condition.items() if all("graph_nodes" in r for _, r in rows)}
+    if not planned:
+        return []
+    lines = [
+        "",
+        "The graph planners' final tests, mean over seeds:",
+        "",
+        "| condition | " + " | ".join(label for label, _ in PLANNER_FIGURES.values()) + " |",
+        "|---" * (len(PLANNER_FIGURES) + 1) + "|",
+    ]
+    for condition in sorted(planned):
+        cells = [form.format(np.mean([r[k] for r in planned[condition]])) for k, (_, form) in PLANNER_FIGURES.items()]
+        lines.append(f"| {condition} | " + " | ".join(cells) + " |")
     return lines
 
 
