@@ -146,3 +146,24 @@ def test_a_test_in_a_slippery_world_slips_on_its_own_stream(tmp_path):
     first, second = (trainer.final_test(write=False) for _ in range(2))
     assert trainer.algo.rngs["slip"].bit_generator.state == training_stream
     assert outcome(first) == outcome(second)
+
+
+def test_options_are_chosen_on_validation_draws_and_only_the_choice_meets_the_test(tmp_path, capsys):
+    run = tmp_path / "run"
+    Trainer.create(_config("sorb", "FourRooms-10x10", 300), run, quiet=True).train()
+    record_file = tmp_path / "choice.json"
+    argv = ["choose", str(run), "--try", "agent.max_dist=1e-9,5", "--try", "agent.waypoint_match=pose,cell"]
+    assert main([*argv, "--episodes", "100", "--out", str(record_file)]) == 0
+    record = json.loads(record_file.read_text())
+    assert record["chosen_on"] == "validation" and len(record["candidates"]) == 4
+    ranked = enumerate(record["candidates"])  # best success, then shorter paths, then listed first
+    best = max(ranked, key=lambda ic: (ic[1]["validation_success"], -ic[1]["validation_steps_over_optimal"], -ic[0]))
+    assert record["chosen"] == best[1]["options"]
+    trainer = Trainer.load(run, quiet=True)
+    trainer.cfg.agent.max_dist = record["chosen"]["agent.max_dist"]
+    trainer.cfg.agent.waypoint_match = record["chosen"]["agent.waypoint_match"]
+    assert outcome(record["test"][0]) == {"run": str(run), **outcome(trainer.final_test(write=False))}
+    assert "(chosen)" in capsys.readouterr().out
+    assert main(["choose", str(run), "--try", "agent.q.lr=0.1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "not a test-time option of sorb" in err and "\n" not in err

@@ -194,8 +194,9 @@ class SoRB(FlatDDQN):
             leg_steps[active] += 1
             achieved = world.goal_of_pose(poses[active])
             at_goal = achieved == goals[active]
-            if by_cell:
-                at_waypoint = (poses[active] // N_DIRS == world.goal_cell(targets)) & ~at_goal
+            if by_cell:  # the goal itself is never matched by its cell: it needs its own pose
+                on_target = poses[active] // N_DIRS == world.goal_cell(targets)
+                at_waypoint = on_target & (targets != goals[active]) & ~at_goal
             else:
                 at_waypoint = (achieved == targets) & ~at_goal
             success[active[at_goal]] = True

@@ -1,4 +1,4 @@
-"""The experiment commands of the CLI: train, eval, plot."""
+"""The experiment commands of the CLI: train, eval, choose, plot, report, study."""
 
 from __future__ import annotations
 
@@ -131,6 +131,21 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         print(json.dumps(result, indent=2))
     else:
         print_result(result)
+    return 0
+
+
+def _cmd_choose(args: argparse.Namespace) -> int:
+    from subgoal.experiments.choose import choose, describe, parse_candidates
+    from subgoal.experiments.files import atomic_write_json
+
+    if args.episodes <= 0:
+        from subgoal.errors import UsageError
+
+        raise UsageError(f"--episodes must be positive, got {args.episodes}")
+    record = choose(args.runs, parse_candidates(args.try_ or []), args.episodes)
+    if args.out:
+        atomic_write_json(args.out, record)
+    print(describe(record), end="")
     return 0
 
 
@@ -366,6 +381,21 @@ def add_experiment_commands(sub) -> None:
     )
     p.add_argument("--out", type=Path, help="also write the test result (JSON) here")
     p.set_defaults(func=_cmd_eval)
+
+    p = sub.add_parser(
+        "choose", help="choose test-time options on validation draws, then test the choice on the test draws"
+    )
+    p.add_argument("runs", type=Path, nargs="+", help="run directories (the seeds of one condition)")
+    p.add_argument(
+        "--try",
+        dest="try_",
+        action="append",
+        metavar="KEY=V1,V2",
+        help="a test-time option and the values to try (repeatable: every combination is tried)",
+    )
+    p.add_argument("--episodes", type=int, default=1000, help="validation episodes a run and candidate (default 1000)")
+    p.add_argument("--out", type=Path, help="write the record (every candidate, the choice, its test) as JSON")
+    p.set_defaults(func=_cmd_choose)
 
     p = sub.add_parser("plot", help="learning curves of one or more runs (mean and 95%% band)")
     p.add_argument("runs", type=Path, nargs="+", help="run directories; runs of the same algo and world are pooled")
