@@ -69,6 +69,14 @@ def test_an_algorithm_may_run_with_its_own_preset_beside_its_default():
     assert all(t.config().agent.alpha == 1.0 for t in study.trials)
 
 
+def test_a_grid_point_may_have_more_seeds_than_the_others():
+    study = parse_study({**TINY, "seeds_per_condition": {"q.lr=0.001": [0, 1, 3, 4]}})
+    seeds = {}
+    for t in study.trials:
+        seeds.setdefault(t.condition, []).append(t.seed)
+    assert seeds == {"ddqn-her-Empty-5x5-q.lr=0.0003": [0, 1], "ddqn-her-Empty-5x5-q.lr=0.001": [0, 1, 3, 4]}
+
+
 def test_every_bundled_study_parses():
     from importlib.resources import files
 
@@ -107,6 +115,7 @@ def test_the_thesis_studies_run_the_thesis_preset_and_quote_its_conclusion(name)
         ({"colour": "red"}, "unknown study key 'colour'"),
         ({"algos": ["ppo"]}, "unknown algorithm 'ppo'"),
         ({"algos": ["ddqn-her@levelled"]}, "ddqn-her has no preset 'levelled'"),
+        ({"seeds_per_condition": {"q.lr=9": 5}}, "'q.lr=9', which is no grid point"),
         ({"envs": ["Mars-9x9"]}, "unknown world"),
         ({"algos": []}, "empty grid"),
         ({"grid": {"agent.q.lr": []}}, "non-empty lists"),

@@ -3,6 +3,10 @@ description: Round (back and forth) vs flat preliminary acquisition, 5,000 sampl
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+# seeds 3 and 4 where three seeds left a claim unresolved or fragile (results/runs/studies/FIVE-SEEDS.md)
+seeds_per_condition:
+  preliminary.flat=False: 5
+  preliminary.flat=True: 5
 preset: thesis
 episodes: 25000
 set: {agent.preliminary.samples: 5000}

@@ -3,6 +3,10 @@ description: RCVL as the thesis (`--preset thesis`) with the high horizon H_h, t
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+# seeds 3 and 4 where three seeds left a claim unresolved or fragile (results/runs/studies/FIVE-SEEDS.md)
+seeds_per_condition:
+  high_horizon=15: 5
+  high_horizon=20: 5
 preset: thesis
 episodes: 25000
 grid: {agent.high_horizon: [5, 8, 15, 20]}

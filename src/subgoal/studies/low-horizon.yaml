@@ -3,6 +3,11 @@ description: RCVL low horizon H_l (thesis §5.3.4, Fig. 5.10; the thesis found 4
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+# seeds 3 and 4 where three seeds left a claim unresolved or fragile (results/runs/studies/FIVE-SEEDS.md)
+seeds_per_condition:
+  low_horizon=4: 5
+  low_horizon=6: 5
+  low_horizon=8: 5
 preset: thesis
 episodes: 25000
 grid: {agent.low_horizon: [2, 4, 6, 8]}

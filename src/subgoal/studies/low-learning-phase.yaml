@@ -5,6 +5,11 @@ description: >-
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+# seeds 3 and 4 where three seeds left a claim unresolved or fragile (results/runs/studies/FIVE-SEEDS.md)
+seeds_per_condition:
+  preliminary.low_learning=False-low_learning=True: 5
+  preliminary.low_learning=True-low_learning=False: 5
+  preliminary.low_learning=True-low_learning=True: 5
 preset: thesis
 episodes: 25000
 set: {agent.preliminary.samples: 5000}

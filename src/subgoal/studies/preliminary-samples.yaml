@@ -3,6 +3,10 @@ description: Preliminary acquisition sample size 0 / 1k / 5k / 10k / 20k (thesis
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+# seeds 3 and 4 where three seeds left a claim unresolved or fragile (results/runs/studies/FIVE-SEEDS.md)
+seeds_per_condition:
+  preliminary.samples=0: 5
+  preliminary.samples=20000: 5
 preset: thesis
 episodes: 25000
 grid: {agent.preliminary.samples: [0, 1000, 5000, 10000, 20000]}

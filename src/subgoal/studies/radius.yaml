@@ -3,6 +3,11 @@ description: RCVL vicinity radius 1-5 low runs (thesis §5.3.1, Table 5.2, Fig. 
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+# seeds 3 and 4 where three seeds left a claim unresolved or fragile (results/runs/studies/FIVE-SEEDS.md)
+seeds_per_condition:
+  radius=1: 5
+  radius=2: 5
+  radius=5: 5
 preset: thesis
 episodes: 25000
 grid: {agent.radius: [1, 2, 3, 4, 5]}

@@ -3,6 +3,11 @@ description: Back-and-forth repetitions 1-8 in preliminary acquisition, 5,000 sa
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+# seeds 3 and 4 where three seeds left a claim unresolved or fragile (results/runs/studies/FIVE-SEEDS.md)
+seeds_per_condition:
+  preliminary.repetitions=1: 5
+  preliminary.repetitions=5: 5
+  preliminary.repetitions=8: 5
 preset: thesis
 episodes: 25000
 set: {agent.preliminary.samples: 5000}

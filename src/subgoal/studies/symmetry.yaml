@@ -3,6 +3,10 @@ description: RCVL as the thesis (`--preset thesis`, without preliminary acquisit
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 3
+# seeds 3 and 4 where three seeds left a claim unresolved or fragile (results/runs/studies/FIVE-SEEDS.md)
+seeds_per_condition:
+  symmetric=False: 5
+  symmetric=True: 5
 preset: thesis
 episodes: 25000
 grid: {agent.symmetric: [false, true]}

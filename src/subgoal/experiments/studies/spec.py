@@ -9,6 +9,7 @@ A study file::
     envs: [FourRooms-15x15]            # required
     seeds: 3                           # a count (0..n-1) or a list
     seeds_per_algo: {rcvl: 5}          # optional, overrides seeds per algorithm
+    seeds_per_condition: {radius=1: 5} # optional, overrides seeds per grid point (named as claims name it)
     preset: default                    # optional
     episodes: 25000                    # optional
     set: {agent.high_horizon: 15}      # optional, applied to every trial
@@ -45,6 +46,7 @@ STUDY_KEYS = {
     "envs",
     "seeds",
     "seeds_per_algo",
+    "seeds_per_condition",
     "preset",
     "episodes",
     "set",
@@ -221,6 +223,11 @@ def _expand(spec: dict, source: str, algos: list[str], envs: list[str], points: 
     if not isinstance(per_algo_spec, dict):
         raise UsageError(f"{source}: 'seeds_per_algo' must map algorithms to seeds")
     per_algo = {a: _seeds(v, f"{source}: seeds_per_algo.{a}") for a, v in per_algo_spec.items()}
+    per_condition_spec = spec.get("seeds_per_condition") or {}
+    if not isinstance(per_condition_spec, dict) or not all(isinstance(k, str) for k in per_condition_spec):
+        raise UsageError(f"{source}: 'seeds_per_condition' must map grid points (radius=1) to seeds")
+    per_condition = {c: _seeds(v, f"{source}: seeds_per_condition.{c}") for c, v in per_condition_spec.items()}
+    named_points = set()
     episodes = spec.get("episodes")
     if episodes is not None and (isinstance(episodes, bool) or not isinstance(episodes, int) or episodes <= 0):
         raise UsageError(f"{source}: episodes must be a positive integer, got {episodes!r}")
@@ -245,7 +252,10 @@ def _expand(spec: dict, source: str, algos: list[str], envs: list[str], points: 
         parts = [f"preset={own_preset}"] if own_preset else []
         parts += [f"{_short_key(k)}={_slug(v)}" for k, v in point]
         label = "-".join([algo, Path(env).stem, *parts])
-        for seed in per_algo.get(entry, per_algo.get(algo, seeds)):
+        point_name = "-".join(parts)
+        named_points.add(point_name)
+        chosen = per_condition.get(point_name, per_algo.get(entry, per_algo.get(algo, seeds)))
+        for seed in chosen:
             trials.append(
                 Trial(
                     name=f"{label}-s{seed}",
@@ -258,6 +268,9 @@ def _expand(spec: dict, source: str, algos: list[str], envs: list[str], points: 
                     point=tuple(point),
                 )
             )
+    unknown = sorted(set(per_condition) - named_points)
+    if unknown:
+        raise UsageError(f"{source}: seeds_per_condition names {unknown[0]!r}, which is no grid point of the study")
     return trials
 
 
