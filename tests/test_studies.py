@@ -88,14 +88,15 @@ def test_every_bundled_study_parses():
 
 
 THESIS_STUDIES = {  # thesis chapter 5's development studies and searches: (section, trials)
-    "symmetry": ("§5.2.1", 6),
-    "low-learning-phase": ("§5.2.2", 9),
-    "flat-vs-round": ("§5.2.3", 6),
-    "radius": ("§5.3.1", 15),
-    "preliminary-samples": ("§5.3.2", 15),
-    "repetitions": ("§5.3.3", 12),
-    "low-horizon": ("§5.3.4", 12),
-    "high-horizon": ("§5.3.5", 12),
+    # trials: three seeds a condition, five for those of the fifth-seed list
+    "symmetry": ("§5.2.1", 10),
+    "low-learning-phase": ("§5.2.2", 15),
+    "flat-vs-round": ("§5.2.3", 10),
+    "radius": ("§5.3.1", 21),
+    "preliminary-samples": ("§5.3.2", 19),
+    "repetitions": ("§5.3.3", 18),
+    "low-horizon": ("§5.3.4", 18),
+    "high-horizon": ("§5.3.5", 16),
 }
 
 
