@@ -135,7 +135,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
 
 def _cmd_choose(args: argparse.Namespace) -> int:
-    from subgoal.experiments.choose import choose, describe, parse_candidates
+    from subgoal.experiments.studies.choose import choose, describe, parse_candidates
     from subgoal.experiments.files import atomic_write_json
 
     if args.episodes <= 0:
