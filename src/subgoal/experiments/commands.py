@@ -135,8 +135,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
 
 def _cmd_choose(args: argparse.Namespace) -> int:
-    from subgoal.experiments.studies.choose import choose, describe, parse_candidates
     from subgoal.experiments.files import atomic_write_json
+    from subgoal.experiments.studies.choose import choose, describe, parse_candidates
 
     if args.episodes <= 0:
         from subgoal.errors import UsageError

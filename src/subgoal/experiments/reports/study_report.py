@@ -135,7 +135,12 @@ def study_report(study_dir: Path) -> str:
     lines += _adopted_note(adopted)
     if failed:
         lines += ["", "Failed trials:"] + [f"- {t.name}: {err}" for t, err in failed]
-    if missing:
+    if missing and len(missing) > MISSING_LISTED:
+        lines += [
+            "",
+            f"Not finished: {len(missing)} of {len(study.trials)} trials (`subgoal study --status` lists them).",
+        ]
+    elif missing:
         lines += ["", f"Not finished: {', '.join(t.name for t in missing)}"]
     return "\n".join(lines) + "\n"
 
@@ -230,6 +235,8 @@ def _condition_table(study_dir: Path, study: Study, by_condition, runs, adopted,
         )
     return lines
 
+
+MISSING_LISTED = 12  # unfinished trials named one by one; more are counted
 
 PLANNER_FIGURES = {
     "graph_nodes": ("graph nodes", "{:,.0f}"),
