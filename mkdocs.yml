@@ -22,6 +22,7 @@ nav:
       - Overview: results/index.md
       - Main comparison: results/main-comparison.md
       - Long horizons: results/long-horizons.md
+      - Peers: results/peers.md
       - Thesis studies: results/thesis-studies.md
       - Speed: results/speed.md
       - Development runs: results/development.md

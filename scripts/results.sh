@@ -54,6 +54,7 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
   echo "|---|---|"
   echo "| [Main comparison](main-comparison.md) | the thesis's Tables 5.4-5.5: DDQN, DDQN+HER, LRGP and RCVL in the Empty room and FourRooms 15x15; RCVL as the thesis, with our training, with our defaults; RCRL |"
   echo "| [Long horizons](long-horizons.md) | FourRooms 31x31 and 51x51, NineRooms 23x23, braided 21x21 mazes, with the defaults sized to the world |"
+  echo "| [Peers](peers.md) | SoRB and tabular HierQ with 2 and 3 levels beside RCVL, LRGP and DDQN+HER, world by world |"
   echo "| [Thesis studies](thesis-studies.md) | the eight development studies of §5.2-5.3 re-run as the thesis ran them, each conclusion judged as a claim |"
   echo "| [Speed](speed.md) | time to solve, the floating-point floor, cost and memory as the world grows |"
   echo "| [Development runs](development.md) | the runs and probes behind the choices of the defaults |"
@@ -138,6 +139,19 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
     study_section results/runs/studies/$name
   done
 } > "$OUT/long-horizons.md"
+
+{
+  echo "# Peers"
+  echo
+  provenance
+  echo "RCVL beside the peers a researcher would compare it with, on one harness: SoRB, tabular HierQ with"
+  echo "2 and 3 levels, LRGP (3-D goals) and DDQN+HER ([the peers guide](../peers.md)). The study runs world by"
+  echo "world; the table holds the trials archived so far, and \`subgoal study peers --status\` lists the rest."
+  echo "Every row ran with its algorithm's defaults (sized to the world where the size rule applies); a row"
+  echo "with an option chosen by \`subgoal choose\` names it and its record is archived beside the trials."
+  echo
+  study_section results/runs/studies/peers
+} > "$OUT/peers.md"
 
 {
   echo "# The thesis studies"

@@ -1,0 +1,38 @@
+name: peers
+description: 'RCVL beside the peers a researcher would compare it with, on the same
+  harness: SoRB (search on the replay buffer over the flat DDQN+HER''s own values),
+  tabular HierQ with 2 and 3 levels, LRGP (3-D goals) and DDQN+HER, in FourRooms 15x15
+  and the long-horizon worlds, defaults sized to each world, 25k episodes, 3 seeds,
+  one step limit and protocol for every row (50 greedy evaluation episodes every 50,
+  1000-episode tests at 10k and 25k). HierQ''s goals are cells (as LRGP''s original);
+  the others'' are poses. HierQ checkpoints every 5,000 episodes: its tables are hundreds
+  of megabytes in the larger worlds. Beside the worlds the options were chosen on,
+  three no option was chosen on: FourRooms 15x15 slipping a quarter of its actions,
+  one Spiral and one RoomGrid.'
+algos:
+- rcvl
+- lrgp
+- sorb
+- hierq
+- hierq@three-levels
+- ddqn-her
+algo_set:
+  lrgp:
+    agent.goal_mode: pose
+  hierq:
+    protocol.checkpoint_every: 5000
+envs:
+- FourRooms-15x15
+- FourRooms-31x31
+- NineRooms-23x23
+- BraidMaze-21x21-s0
+- BraidMaze-21x21-s1
+- BraidMaze-21x21-s2
+- FourRooms-15x15-slip25
+- Spiral-21x21
+- RoomGrid-23x23-s0
+seeds: 3
+episodes: 25000
+set:
+  protocol.test_at:
+  - 10000
