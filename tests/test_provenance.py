@@ -1,0 +1,38 @@
+"""Where the published peers rows come from: every archived trial ran exactly the configuration its
+study file defines today (the algorithm's defaults, sized to the world, the study's own keys), so
+no option of a row was set by hand; a row that runs a chosen option has the record of a choice
+made on validation draws in the archive's ``choices/`` (written by ``subgoal choose --out``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from subgoal.experiments.config import to_dict
+from subgoal.experiments.reports.study_report import load_study_dir
+from subgoal.experiments.studies.executors import trial_dir
+
+PEERS = Path(__file__).resolve().parents[1] / "results" / "runs" / "studies" / "peers"
+ARCHIVED = sorted(p.name for p in (PEERS / "trials").iterdir()) if (PEERS / "trials").is_dir() else []
+
+
+def test_the_peers_archive_holds_trials():
+    assert ARCHIVED, "no archived peers trial: the peers page would be empty"
+
+
+@pytest.mark.parametrize("name", ARCHIVED)
+def test_an_archived_peers_trial_ran_its_study_configuration(name):
+    study = load_study_dir(PEERS)
+    trial = next(t for t in study.trials if t.name == name)
+    ran = yaml.safe_load((trial_dir(PEERS, trial) / "config.yaml").read_text())
+    assert ran == to_dict(trial.config())
+
+
+@pytest.mark.parametrize("record", sorted((PEERS / "choices").glob("*.json")), ids=lambda p: p.stem)
+def test_a_chosen_option_of_a_row_was_chosen_on_validation_draws(record):
+    choice = json.loads(record.read_text())
+    assert choice["chosen_on"] == "validation" and choice["candidates"]
+    assert {Path(t["run"]).name for t in choice["test"]} <= set(ARCHIVED)
