@@ -56,12 +56,12 @@ def test_the_planner_goes_straight_when_no_path_joins_the_graph():
 @pytest.mark.parametrize(
     "algo, env, episodes, sets, threshold",
     [
-        # thresholds a little below the values these seeds measured: 1.000, 0.980, 0.965, 0.885, 0.865
+        # thresholds a little below the values these seeds measured: 1.000, 0.985, 0.995, 0.850, 0.815
         ("sorb", "Empty-5x5", 600, (), 0.97),
-        ("hierq", "Empty-5x5", 600, (), 0.93),
-        ("hierq", "Empty-5x5", 600, ("agent.levels=3",), 0.92),
-        ("hierq", "FourRooms-10x10", 5000, (), 0.83),
-        ("hierq", "FourRooms-10x10", 5000, ("agent.levels=3",), 0.82),
+        ("hierq", "Empty-5x5", 600, (), 0.95),
+        ("hierq", "Empty-5x5", 600, ("agent.levels=3",), 0.95),
+        ("hierq", "FourRooms-10x10", 5000, (), 0.8),
+        ("hierq", "FourRooms-10x10", 5000, ("agent.levels=3",), 0.77),
     ],
 )
 def test_a_peer_learns_a_small_world(tmp_path, algo, env, episodes, sets, threshold):

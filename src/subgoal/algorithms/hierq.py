@@ -49,8 +49,10 @@ class HierQConfig:
         gamma: Discount (1, as the DDQN of Table A.3; targets are bounded by -H anyway).
         subgoal_test_rate: lambda, how often a proposal is tested (the paper: 0.3).
         relabels: Hindsight goals per transition, drawn from the cells achieved later in the same
-            run of the level ('future'; ours: the paper does not fix a number for the tabular form).
-        buffer_size: Replay capacity of every level (ours).
+            run of the level ('future'; ours: the paper does not fix a number for the tabular form;
+            8 chosen on validation draws, benchmarks/hierq_defaults.py).
+        buffer_size: Replay capacity of every level (ours: a million keeps a 25k-episode run's
+            transitions, chosen on validation draws, benchmarks/hierq_defaults.py).
         batch_size: Minibatch (Table A.2's 256, as the DDQN).
         updates_per_episode: Minibatches per level after every episode (ours).
         epsilon: Exploration at every level (Table A.3's schedule, as every learner here).
@@ -62,8 +64,8 @@ class HierQConfig:
     alpha: float = 0.5
     gamma: float = 1.0
     subgoal_test_rate: float = 0.3
-    relabels: int = 4
-    buffer_size: int = 200_000
+    relabels: int = 8
+    buffer_size: int = 1_000_000
     batch_size: int = 256
     updates_per_episode: int = 10
     epsilon: EpsilonConfig = field(default_factory=EpsilonConfig)
