@@ -425,10 +425,19 @@ def _file_bytes(path: Path) -> np.ndarray:
 
 
 def peak_rss_mb() -> float:
-    """The most resident memory this process has held (an update process holds its own)."""
+    """The most resident memory this process has held (an update process holds its own).
+
+    Linux's VmHWM counts this program only; getrusage's maxrss also keeps the peak of the process
+    that started it (a spawned study worker would report its parent's memory)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return round(int(line.split()[1]) / 1024, 1)  # kB
+    except OSError:
+        pass
     import resource
 
-    kilobytes = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # Linux: kB
+    kilobytes = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # Linux and BSD: kB
     return round(kilobytes / 1024, 1)
 
 
