@@ -165,10 +165,11 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
   for name in $THESIS_STUDIES; do dirs+=(results/runs/studies/$name); done
   $S report --claims "${dirs[@]}" | sed 's/^## /### /'
   echo
-  echo "Their trials as archived (\`subgoal study NAME --status --out results/runs/studies/NAME\`):"
+  echo "Their trials as archived (\`subgoal study results/runs/studies/NAME/study.yaml --status --out results/runs/studies/NAME\`):"
   echo
   for name in $THESIS_STUDIES; do
-    echo "- \`$name\`: $($S study $name --status --out results/runs/studies/$name | tail -1)"
+    dir=results/runs/studies/$name
+    echo "- \`$name\`: $($S study $dir/study.yaml --status --out $dir | tail -1)"
   done
   echo
   for name in $THESIS_STUDIES; do
