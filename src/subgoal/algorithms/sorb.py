@@ -173,7 +173,7 @@ class SoRB(FlatDDQN):
         leg_steps = np.zeros(n, dtype=np.int64)
         success = np.zeros(n, dtype=bool)
         waypoints = np.zeros(n, dtype=np.int64)
-        legs = reached_legs = replans = 0
+        reached_legs = replans = 0
         # a planned leg that takes over twice the longest edge is missed; the fallback straight to
         # the goal is never replanned (with no edge at all, SoRB is its low level alone)
         patience = np.full(n, np.inf)
@@ -205,9 +205,7 @@ class SoRB(FlatDDQN):
             for k in active[at_waypoint]:
                 plans[k].pop(0)
                 leg_steps[k] = 0
-            reached = int(at_waypoint.sum() + at_goal.sum())
-            legs += reached
-            reached_legs += reached
+            reached_legs += int(at_waypoint.sum() + at_goal.sum())
             if record:
                 frames.append((int(poses[0]), plans[0][:-1]))
             active = active[~at_goal]
@@ -220,11 +218,11 @@ class SoRB(FlatDDQN):
                     plans[k] = plan
                     waypoints[k] += len(plan) - 1
                 leg_steps[missed] = 0
-                legs += len(missed)
                 replans += len(missed)
             if len(active) == 0:
                 break
-        legs += len(active)  # the legs under way when the step limit ended the episodes
+        # every leg was reached, missed (and replanned) or under way when the step limit came
+        legs = reached_legs + replans + len(active)
         result = TestResults(
             steps=steps,
             success=success,
