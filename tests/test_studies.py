@@ -328,10 +328,11 @@ def test_a_longer_run_tested_at_the_horizon_is_adopted_as_the_trial_it_contains(
     from helpers import train
 
     spec = {**TINY, "seeds": [0], "grid": {"agent.q.lr": [0.0003]}}
-    spec["set"] = {**TINY["set"], "protocol.eval_episodes": 20, "protocol.test_episodes": 50}
-    longer = train(tmp_path, "longer", episodes=75, extra=["--set", "protocol.test_at=[50]"])
-    exact = train(tmp_path, "exact", episodes=50)
+    spec["set"] = {**TINY["set"], "protocol.eval_episodes": 20, "protocol.test_episodes": 50, "protocol.test_at": [25]}
+    longer = train(tmp_path, "longer", episodes=75, extra=["--set", "protocol.test_at=[25,50]"])
+    exact = train(tmp_path, "exact", episodes=50, extra=["--set", "protocol.test_at=[25]"])
     other_seed = train(tmp_path, "other-seed", episodes=50, seed=1)
+    no_interim = train(tmp_path, "no-interim", episodes=50)
     path = write_study(tmp_path, spec)
     out = tmp_path / "out"
     assert main(["study", str(path), "--out", str(out), "--adopt", str(longer)]) == 0
@@ -347,8 +348,15 @@ def test_a_longer_run_tested_at_the_horizon_is_adopted_as_the_trial_it_contains(
         return outcome(json.loads((run / "test.json").read_text()))
 
     assert without_wall(trial) == without_wall(exact)
+    # the trial's own earlier test point comes with it, as the exact run wrote it
+    assert outcome(json.loads((trial / "test-ep25.json").read_text())) == outcome(
+        json.loads((exact / "test-ep25.json").read_text())
+    )
     assert main(["study", str(path), "--out", str(tmp_path / "o2"), "--adopt", str(other_seed)]) == 2
     assert "matches no trial" in capsys.readouterr().err and not (tmp_path / "o2").exists()
+    assert main(["study", str(path), "--out", str(tmp_path / "o3"), "--adopt", str(no_interim)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "holds no test-ep25.json" in err and "\n" not in err and not (tmp_path / "o3").exists()
 
 
 def test_reproduce_runs_the_main_comparison_then_rcrl(tmp_path, monkeypatch, capsys):

@@ -4,8 +4,8 @@ Training never reads its horizon (``protocol.episodes``), evaluations draw from 
 own streams, and a test at episode N (``protocol.test_at``) draws exactly as the final
 test of an N-episode run (tested), so a 50k-episode run tested at 25k is the 25k trial
 of the same configuration and seed. Adopting copies its config (with the trial's
-horizon), its metrics and diagnostics up to N and that test, and records where they came from in
-``adopted.json``; nothing is trained.
+horizon), its metrics and diagnostics up to N, that test and the source's tests at the trial's own
+earlier test points, and records where they came from in ``adopted.json``; nothing is trained.
 """
 
 from __future__ import annotations
@@ -40,8 +40,19 @@ def matching_trial(source: Path, trials: list[Trial]) -> tuple[Trial, Path]:
         test = source / ("test.json" if n == cfg.protocol.episodes else f"test-ep{n}.json")
         if not test.is_file():
             raise UsageError(f"{source} matches trial {trial.name} but holds no test at episode {n} ({test.name})")
+        _interim_tests(source, trial)
         return trial, test
     raise UsageError(f"{source} matches no trial of the study (configuration, seed, or horizon differ)")
+
+
+def _interim_tests(source: Path, trial: Trial) -> list[Path]:
+    """The source's tests at the trial's test points before its horizon; refused if one is missing."""
+    protocol = trial.config().protocol
+    tests = [source / f"test-ep{k}.json" for k in sorted(set(protocol.test_at)) if k < protocol.episodes]
+    for test in tests:
+        if not test.is_file():
+            raise UsageError(f"{source} holds no {test.name}, a test point of trial {trial.name}")
+    return tests
 
 
 def _rows_to(path: Path, n: int) -> str:
@@ -70,6 +81,7 @@ def adopt_run(source: Path, trial: Trial, test: Path, dest: Path) -> None:
     if "metrics.csv" not in tables:
         raise UsageError(f"{source} holds no metrics.csv")
     result = read_json(test)
+    interim = {path.name: read_json(path) for path in _interim_tests(source, trial)}
     # Written beside the trial and renamed into place whole: a killed adoption leaves no half trial.
     staging = dest.parent / f".{dest.name}.adopting"
     shutil.rmtree(staging, ignore_errors=True)
@@ -78,6 +90,8 @@ def adopt_run(source: Path, trial: Trial, test: Path, dest: Path) -> None:
     for name, text in tables.items():
         atomic_write_text(staging / name, text)
     atomic_write_json(staging / "adopted.json", {"source": str(source), "source_test": test.name, "episodes": n})
+    for name, interim_result in interim.items():
+        atomic_write_json(staging / name, interim_result)
     atomic_write_json(staging / "test.json", result)
     if dest.exists():
         dest.rmdir()  # empty, checked above
