@@ -44,7 +44,7 @@ def test_a_run_with_the_update_process_is_the_same_run(tmp_path):
     ta, tb = (json.loads((r / "test.json").read_text()) for r in (alone, beside))
     assert outcome(ta) == outcome(tb)
     cfg = resolve_config("rcvl", env="FourRooms-5x5")
-    expected = identity(cfg, make_world(cfg))
+    expected = identity(cfg, make_world(cfg)[0])
     (_, sa), (_, sb) = (load_checkpoint(latest_checkpoint(r / "checkpoints"), expected) for r in (alone, beside))
     la, lb = dict(_leaves(sa["algorithm"])), dict(_leaves(sb["algorithm"]))
     assert la.keys() == lb.keys() and any("low/optimizer/state" in k for k in la)
@@ -53,7 +53,7 @@ def test_a_run_with_the_update_process_is_the_same_run(tmp_path):
 
 def _trained_rcvl(episodes: int):
     cfg = resolve_config("rcvl", env="FourRooms-5x5")
-    algo = build_algorithm("rcvl", make_world(cfg), cfg.agent, 0)
+    algo = build_algorithm("rcvl", make_world(cfg)[0], cfg.agent, 0)
     for e in range(episodes):
         algo.train_episode(e)
     return algo

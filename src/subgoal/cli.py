@@ -20,7 +20,23 @@ def _cmd_envs(args: argparse.Namespace) -> int:
         cells = World(spec.layout()).n_cells
         print(f"{spec.name:<18} {spec.gym_id:<30} {spec.original_id or '-':<38} {cells:>5}  {spec.note}")
     print("\nAny ASCII map file ('#' wall, '.' free) is a world too: pass its path.")
+    _list_continuous()
     return 0
+
+
+def _list_continuous() -> None:
+    from subgoal.worlds.point_maze import PREFIX, continuous_catalogue
+
+    print("\nContinuous worlds (MuJoCo PointMaze; algorithm sac-her):")
+    try:
+        rows = continuous_catalogue()
+    except UsageError as exc:
+        print(f"  {exc}")
+        return
+    print(f"{'name':<30} {'cells':>5} {'step limit':>10}  note")
+    for name, cells, limit, note in rows:
+        print(f"{name:<30} {cells:>5} {limit:>10}  {note}")
+    print(f"{PREFIX}NAME is any grid world NAME above (or map file) as a PointMaze, one metre a cell.")
 
 
 def _cmd_oracle(args: argparse.Namespace) -> int:

@@ -8,6 +8,7 @@ from typing import Any
 
 from subgoal.algorithms.base import Algorithm
 from subgoal.algorithms.flat import FlatConfig, FlatDDQN
+from subgoal.algorithms.flat_continuous import FlatSACHER, SACHERConfig
 from subgoal.algorithms.hierq import HierQ, HierQConfig
 from subgoal.algorithms.lrgp import LRGP, LRGPConfig
 from subgoal.algorithms.options import paper_values
@@ -108,6 +109,12 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
         SoRBConfig,
         {"default": {}},
         "SoRB: DDQN+HER that plans over its replay buffer's graph at evaluation and test",
+    ),
+    "sac-her": AlgorithmEntry(
+        FlatSACHER,
+        SACHERConfig,
+        {"default": {}},
+        "flat goal-conditioned SAC with hindsight relabelling, for the continuous worlds (PointMaze)",
     ),
     "hierq": AlgorithmEntry(
         HierQ,

@@ -65,6 +65,8 @@ class Trace:
     stacks: list[list[int]]
     success: bool
     solution: list[int] | None = None  # hierarchies: the high-level states (start, end of every low run)
+    positions: np.ndarray | None = None  # continuous worlds: (T + 1, 2) positions; ``poses`` are their cells
+    goal_position: np.ndarray | None = None  # continuous worlds: the goal's position; ``goal`` is its cell
 
 
 class Algorithm(ABC):
@@ -76,6 +78,8 @@ class Algorithm(ABC):
 
     name: ClassVar[str]
     hierarchical: ClassVar[bool] = False
+    # Whether it runs on the continuous worlds (worlds/point_maze.py) rather than the grid worlds.
+    continuous: ClassVar[bool] = False
     # Whether some learner's updates can overlap the others' in a second process (the hierarchies').
     update_process: ClassVar[bool] = False
     # Bumped whenever the layout of ``state_dict`` changes; checkpoints of another layout are refused.

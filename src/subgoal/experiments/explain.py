@@ -76,7 +76,8 @@ def source_of(text: str) -> str:
         return "thesis"
     if "original" in text.lower():
         return "original code"
-    return "ours"
+    paper = re.search(r"[A-Z][a-z]+ et al\.", text)
+    return paper.group(0) if paper else "ours"
 
 
 @dataclasses.dataclass(frozen=True)

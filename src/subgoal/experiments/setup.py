@@ -13,6 +13,7 @@ from subgoal.experiments.config import TrainConfig, apply, dotted_to_nested, loa
 from subgoal.experiments.sizing import UNSIZED_PRESETS, sized_defaults
 from subgoal.worlds import is_map_path, resolve_layout, world_name
 from subgoal.worlds.layout import Layout
+from subgoal.worlds.point_maze import is_point_maze
 
 
 def canonical_env(name: str) -> str:
@@ -79,6 +80,9 @@ def resolve_config(
     if derived:  # the world and device are known only once everything is read: read it again over them
         cfg = layered(derived)
     cfg.env = canonical_env(cfg.env)
+    if entry.cls.continuous != is_point_maze(cfg.env):
+        kind = "a continuous world's" if entry.cls.continuous else "the grid worlds'"
+        raise UsageError(f"{algo} is {kind} algorithm; {cfg.env} is not such a world (`subgoal envs` lists both kinds)")
     try:
         cfg.validate()
     except ValueError as exc:
@@ -88,7 +92,7 @@ def resolve_config(
 
 def sized_keys(cfg: TrainConfig, preset: str) -> dict[str, Any]:
     """The keys the size rule gives a resolved configuration's algorithm in its world (before overrides)."""
-    if preset in UNSIZED_PRESETS:
+    if preset in UNSIZED_PRESETS or is_point_maze(cfg.env):  # a continuous world's limit is its own
         return {}
     return sized_defaults(resolve_layout(cfg.env), algorithm_entry(cfg.algo).cls)
 

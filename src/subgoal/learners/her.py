@@ -40,6 +40,21 @@ class HERConfig:
             raise ValueError(f"her.window must be >= 0 (0: the whole trajectory), got {self.window}")
 
 
+def future_indices(T: int, cfg: HERConfig, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray] | None:
+    """For a trajectory of ``T`` transitions: which transition each relabelled copy is of, and
+    the later transition whose achieved goal becomes its goal; None when there is none."""
+    if cfg.relabels == 0 or T == 0:
+        return None
+    index = np.repeat(np.arange(T), cfg.relabels)
+    lo = index if cfg.include_self else index + 1
+    keep = lo < T
+    index, lo = index[keep], lo[keep]
+    if len(index) == 0:
+        return None
+    end = T if cfg.window == 0 else np.minimum(T, lo + cfg.window)
+    return index, lo + (rng.random(len(index)) * (end - lo)).astype(np.int64)
+
+
 def future_relabel(
     next_goal: np.ndarray, done: np.ndarray, cfg: HERConfig, rng: np.random.Generator
 ) -> dict[str, np.ndarray] | None:
@@ -56,17 +71,10 @@ def future_relabel(
         (0 if the copy reaches its new goal, else -1) and ``done``; or None
         when there is nothing to relabel.
     """
-    T = len(next_goal)
-    if cfg.relabels == 0 or T == 0:
+    picked = future_indices(len(next_goal), cfg, rng)
+    if picked is None:
         return None
-    index = np.repeat(np.arange(T), cfg.relabels)
-    lo = index if cfg.include_self else index + 1
-    keep = lo < T
-    index, lo = index[keep], lo[keep]
-    if len(index) == 0:
-        return None
-    end = T if cfg.window == 0 else np.minimum(T, lo + cfg.window)
-    future = lo + (rng.random(len(index)) * (end - lo)).astype(np.int64)
+    index, future = picked
     goal = next_goal[future]
     achieved = next_goal[index] == goal
     reward = achieved.astype(np.float32) - 1.0

@@ -10,16 +10,22 @@ class ReplayBuffer:
 
     Args:
         capacity: Maximum number of transitions; the oldest are overwritten.
-        fields: Field name -> numpy dtype (scalar per transition).
+        fields: Field name -> numpy dtype (a scalar per transition) or (dtype, shape) (a vector:
+            a continuous world's observations, goals and actions).
 
     Memory is allocated once: ``capacity * sum(itemsize)`` bytes.
     """
 
-    def __init__(self, capacity: int, fields: dict[str, np.dtype | type]):
+    def __init__(self, capacity: int, fields: dict[str, np.dtype | type | tuple]):
         if capacity <= 0:
             raise ValueError(f"buffer capacity must be positive, got {capacity}")
         self.capacity = int(capacity)
-        self.data = {name: np.zeros(self.capacity, dtype=dtype) for name, dtype in fields.items()}
+        self.data = {
+            name: np.zeros((self.capacity, *kind[1]), kind[0])
+            if isinstance(kind, tuple)
+            else np.zeros(self.capacity, kind)
+            for name, kind in fields.items()
+        }
         self.size = 0
         self.position = 0  # next slot to write
 

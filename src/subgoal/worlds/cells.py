@@ -52,6 +52,7 @@ class CellMap:
         self._id[rows, cols] = np.arange(self.n_cells)
         self._distances: np.ndarray | None = None
         self._before: np.ndarray | None = None
+        self._diagonal: np.ndarray | None = None
 
     @classmethod
     def of_env(cls, env: gym.Env) -> CellMap:
@@ -102,26 +103,44 @@ class CellMap:
         return int(self._id[row, col])
 
     # --- paths -----------------------------------------------------------------------
+    def _graph(self, diagonal: bool) -> csr_matrix:
+        """Free cells joined to their four (or, ``diagonal``, eight) free neighbours."""
+        r, c = self.free_rowcol[:, 0], self.free_rowcol[:, 1]
+        moves = ((0, 1), (1, 0), (0, -1), (-1, 0))
+        if diagonal:
+            moves += ((1, 1), (1, -1), (-1, 1), (-1, -1))
+        sources, targets = [], []
+        for dr, dc in moves:
+            nr, nc = r + dr, c + dc
+            inside = (nr >= 0) & (nr < self.rows) & (nc >= 0) & (nc < self.cols)
+            neighbour = np.full(len(r), -1)
+            neighbour[inside] = self._id[nr[inside], nc[inside]]
+            keep = neighbour >= 0
+            sources.append(np.flatnonzero(keep))
+            targets.append(neighbour[keep])
+        s, t = np.concatenate(sources), np.concatenate(targets)
+        return csr_matrix((np.ones(len(s)), (s, t)), shape=(self.n_cells, self.n_cells))
+
     def _searched(self) -> tuple[np.ndarray, np.ndarray]:
         if self._distances is None:
-            r, c = self.free_rowcol[:, 0], self.free_rowcol[:, 1]
-            sources, targets = [], []
-            for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0)):
-                nr, nc = r + dr, c + dc
-                inside = (nr >= 0) & (nr < self.rows) & (nc >= 0) & (nc < self.cols)
-                neighbour = np.full(len(r), -1)
-                neighbour[inside] = self._id[nr[inside], nc[inside]]
-                keep = neighbour >= 0
-                sources.append(np.flatnonzero(keep))
-                targets.append(neighbour[keep])
-            s, t = np.concatenate(sources), np.concatenate(targets)
-            graph = csr_matrix((np.ones(len(s)), (s, t)), shape=(self.n_cells, self.n_cells))
-            self._distances, self._before = shortest_path(graph, unweighted=True, return_predecessors=True)
+            self._distances, self._before = shortest_path(
+                self._graph(diagonal=False), unweighted=True, return_predecessors=True
+            )
         return self._distances, self._before
 
-    def distances(self) -> np.ndarray:
-        """(n_cells, n_cells) steps between cells over their four neighbours; inf where no path."""
-        return self._searched()[0]
+    def distances(self, diagonal: bool = False) -> np.ndarray:
+        """(n_cells, n_cells) steps between cells over their four neighbours (``diagonal``: over
+        their eight, corners cut; a lower bound for paths in the plane); inf where no path."""
+        if not diagonal:
+            return self._searched()[0]
+        if self._diagonal is None:
+            self._diagonal = shortest_path(self._graph(diagonal=True), unweighted=True)
+        return self._diagonal
+
+    def diameter(self) -> int:
+        """The longest shortest cell path between two connected cells, in moves."""
+        distances = self.distances()
+        return int(distances[np.isfinite(distances)].max())
 
     def path(self, start: int, goal: int) -> list[int] | None:
         """The cells of a shortest path from ``start`` to ``goal``, both included; None without one."""

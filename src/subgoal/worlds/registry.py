@@ -21,6 +21,7 @@ import gymnasium as gym
 from subgoal.worlds.families import room_grid_from_name, spiral_map
 from subgoal.worlds.layout import Layout, empty_map, four_rooms_map, rooms_map
 from subgoal.worlds.mazes import MAZE_NAME, check_maze, maze_map
+from subgoal.worlds.point_maze import check_continuous, is_point_maze, point_maze_layout
 
 NAMESPACE = "subgoal"
 ORIGINAL_PREFIX = "Simple-MiniGrid-"
@@ -107,11 +108,15 @@ def split_slip(name: str) -> tuple[str, float]:
 
 def world_slip(name: str) -> float:
     """The slip probability of a world name (0 for a deterministic world or a map file)."""
-    return 0.0 if is_map_path(name) else split_slip(world_name(name))[1]
+    return 0.0 if is_map_path(name) or is_point_maze(name) else split_slip(world_name(name))[1]
 
 
 def world_name(name: str) -> str:
-    """The short name for a short name, a ``subgoal/`` id or an original id."""
+    """The short name for a short name, a ``subgoal/`` id or an original id (a continuous
+    world's name, ``PointMaze_...``, stands as it is)."""
+    if is_point_maze(name):
+        check_continuous(name)
+        return name
     short = name
     if short.startswith(f"{NAMESPACE}/"):
         short = short[len(NAMESPACE) + 1 :]
@@ -135,13 +140,15 @@ def world_name(name: str) -> str:
 
 def is_map_path(name: str) -> bool:
     """Whether a world name is a path to an ASCII map file rather than a registered name."""
-    return name.endswith(".txt") or Path(name).is_file()
+    return not is_point_maze(name) and (name.endswith(".txt") or Path(name).is_file())
 
 
 def resolve_layout(name: str) -> Layout:
     """A layout from any world name, or from a path to an ASCII map file."""
     if is_map_path(name):
         return Layout.from_file(name)
+    if is_point_maze(name):
+        return point_maze_layout(name)
     return _layout(split_slip(world_name(name))[0])
 
 

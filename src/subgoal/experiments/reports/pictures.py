@@ -20,6 +20,17 @@ def _frames(world, trace, renderer: Renderer) -> list[np.ndarray]:
     ]
 
 
+def _render_continuous(world, algo, folder: Path, episodes: int, rng: np.random.Generator) -> list[Path]:
+    from subgoal.experiments.reports.continuous_pictures import draw_continuous_trace
+
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for k in range(episodes):
+        start, goal = world.sample_start_goal(rng)
+        written.append(draw_continuous_trace(world, algo.trace(start, goal, rng), folder / f"episode-{k}.png"))
+    return written
+
+
 def render_target(target: str, out: Path | None, episodes: int = 1, seed: int = 0) -> list[Path]:
     """Write pictures; returns the files written."""
     from subgoal.experiments.runs.rundir import is_run_dir
@@ -36,8 +47,10 @@ def render_target(target: str, out: Path | None, episodes: int = 1, seed: int = 
         if trainer.episode == 0:
             raise UsageError(f"{str(path)!r} has no checkpoint yet: there is no trained agent to draw")
         world, algo = trainer.world, trainer.algo
-        check_render_fits(world.layout, world.max_steps + 1, Renderer.TILE)
         folder = Path(out) if out else path / "pictures"
+        if getattr(world, "continuous", False):
+            return _render_continuous(world, algo, folder, episodes, rng)
+        check_render_fits(world.layout, world.max_steps + 1, Renderer.TILE)
         folder.mkdir(parents=True, exist_ok=True)
         renderer = Renderer(world.layout.walls)
         for k in range(episodes):

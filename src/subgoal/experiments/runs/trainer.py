@@ -61,6 +61,7 @@ from subgoal.experiments.runs.rundir import (
 from subgoal.inputs import MAP_BYTES
 from subgoal.worlds import Oracle, World, check_run_fits, is_map_path, resolve_layout, world_slip
 from subgoal.worlds.layout import Layout
+from subgoal.worlds.point_maze import PointMazeWorld, StepBound, is_point_maze
 
 METRIC_COLUMNS = [
     "episode",
@@ -113,9 +114,17 @@ def run_layout(cfg: TrainConfig, out: Path | None = None) -> Layout:
     return resolve_layout(cfg.env)
 
 
-def make_world(cfg: TrainConfig) -> World:
-    """The world a run's configuration names (a map file: as it is on disk now)."""
-    return World(run_layout(cfg), cfg.agent.goal_mode, cfg.protocol.max_episode_steps, world_slip(cfg.env))
+def make_world(cfg: TrainConfig, layout: Layout | None = None):
+    """The world a run's configuration names (a map file: as it is on disk now, unless ``layout``
+    is given), and what measures its episodes against: the grid's exact oracle, or a continuous
+    world's lower bound on steps."""
+    if is_point_maze(cfg.env):
+        world = PointMazeWorld(cfg.env, cfg.protocol.max_episode_steps)
+        return world, StepBound(world)
+    layout = layout or run_layout(cfg)
+    check_run_fits(layout, cfg.algo)
+    world = World(layout, cfg.agent.goal_mode, cfg.protocol.max_episode_steps, world_slip(cfg.env))
+    return world, Oracle(world)
 
 
 def identity(cfg: TrainConfig, world: World) -> dict:
@@ -127,7 +136,7 @@ def identity(cfg: TrainConfig, world: World) -> dict:
     return {
         "algo": cfg.algo,
         "env": cfg.env,
-        "goal_mode": cfg.agent.goal_mode,
+        "goal_mode": getattr(cfg.agent, "goal_mode", "position"),
         "state_version": version,
         "world_sha256": world.layout.sha256(),
     }
@@ -150,10 +159,7 @@ class Trainer:
         self._lock: RunLock | None = None
         torch.set_num_threads(cfg.protocol.torch_threads)
         threadpool_limits(cfg.protocol.torch_threads, user_api="blas")  # OpenBLAS would take every core
-        layout = layout or run_layout(cfg, self.out)
-        check_run_fits(layout, cfg.algo)
-        self.world = World(layout, cfg.agent.goal_mode, cfg.protocol.max_episode_steps, world_slip(cfg.env))
-        self.oracle = Oracle(self.world)
+        self.world, self.oracle = make_world(cfg, layout or run_layout(cfg, self.out))
         self.algo = build_algorithm(cfg.algo, self.world, cfg.agent, cfg.seed)
         self.episode = 0
         self.env_steps = 0

@@ -1,0 +1,278 @@
+"""MuJoCo PointMaze (Gymnasium-Robotics) as a continuous world, seen through its cells.
+
+A ``PointMazeWorld`` takes the environment as Gymnasium-Robotics builds it — its MuJoCo model,
+its map, its success rule (``compute_reward``: within 0.45 of the goal) — and adds only what the
+harness needs: start and goal draws on random streams of our own, many episodes stepped side by
+side on one model (``PointMassBatch``), the cells of ``worlds/cells.py`` and a lower bound on any
+episode's steps. The environment itself is not changed: ``PointMassBatch`` steps each copy exactly
+as ``PointEnv.step`` does (tested equal, step by step, to ``env.step``), without the per-step
+wrapper overhead (about 150 µs a step through Gymnasium, 10 µs here on one AMD EPYC core).
+
+Worlds: Gymnasium-Robotics' ``PointMaze_UMaze-v3``, ``PointMaze_Medium-v3`` and
+``PointMaze_Large-v3`` with their registered step limits, and ``PointMaze_NAME`` for any grid
+world NAME of ours (say ``PointMaze_BraidMaze-17x13-s0``): its map walled round, one metre a cell.
+MuJoCo is imported only when such a world is built, so the grid worlds need neither package.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from subgoal.errors import UsageError
+from subgoal.worlds.cells import CellMap
+from subgoal.worlds.layout import Layout
+
+PREFIX = "PointMaze_"
+# Gymnasium-Robotics' own mazes and their registered step limits (``max_episode_steps``).
+NATIVE = {"PointMaze_UMaze-v3": 300, "PointMaze_Medium-v3": 600, "PointMaze_Large-v3": 800}
+GIANT = "PointMaze_BraidMaze-17x13-s0"  # ours, listed: 19x15 with its walls, as the giant mazes' 16x12 is large
+STEPS_PER_CELL = 800 / 19  # the Large maze's limit over its longest cell path (19 moves), for maps of ours
+MAX_SPEED = 5.0  # PointEnv clips each velocity component to [-5, 5] before every step
+POSITION_NOISE = 0.25  # PointMaze's reset noise, in cells: uniform in +-0.25 of the cell's centre
+INSTALL_HINT = "the continuous worlds need the 'continuous' extra: pip install -e '.[continuous]'"
+
+
+def is_point_maze(name: str) -> bool:
+    return name.startswith(PREFIX)
+
+
+def continuous_catalogue() -> list[tuple[str, int, int, str]]:
+    """The listed continuous worlds: name, free cells, step limit, note (needs the extra)."""
+    rows = []
+    for name in (*NATIVE, GIANT):
+        walls = point_maze_layout(name).walls
+        cells = CellMap(walls, 1.0)
+        note = "Gymnasium-Robotics" if name in NATIVE else "ours: a braid maze as large as the giant mazes"
+        rows.append((name, cells.n_cells, NATIVE.get(name) or _step_limit(cells), note))
+    return rows
+
+
+def _gym():
+    try:
+        import gymnasium as gym
+
+        # its import prints a notice about the Adroit hand's rewards, nothing of PointMaze's
+        with contextlib.redirect_stderr(io.StringIO()):
+            import gymnasium_robotics
+    except ImportError:
+        raise UsageError(INSTALL_HINT) from None
+    gym.register_envs(gymnasium_robotics)
+    return gym
+
+
+def _grid_map(name: str) -> list[list[int]]:
+    """The maze map of ``PointMaze_NAME`` for a grid world NAME of ours, walled round."""
+    from subgoal.worlds.registry import resolve_layout
+
+    try:
+        walls = resolve_layout(name[len(PREFIX) :]).walls
+    except ValueError as exc:
+        raise UsageError(f"unknown continuous world {name!r}: {exc}") from None
+    walled = np.ones((walls.shape[0] + 2, walls.shape[1] + 2), dtype=int)
+    walled[1:-1, 1:-1] = walls
+    return walled.tolist()
+
+
+def _native_map(name: str) -> list[list[int]]:
+    _gym()
+    from gymnasium_robotics.envs.maze import maps
+
+    return {
+        "PointMaze_UMaze-v3": maps.U_MAZE,
+        "PointMaze_Medium-v3": maps.MEDIUM_MAZE,
+        "PointMaze_Large-v3": maps.LARGE_MAZE,
+    }[name]
+
+
+def point_maze_layout(name: str) -> Layout:
+    """A continuous world's map as a grid layout (its cells; 1 a wall): for its name in the
+    records and for pictures."""
+    maze_map = _native_map(name) if name in NATIVE else _grid_map(name)
+    return Layout(name, np.array(maze_map) == 1)
+
+
+def make_point_maze_env(name: str):
+    """The Gymnasium-Robotics environment behind a continuous world's name, and its step limit."""
+    gym = _gym()
+    if name in NATIVE:
+        return gym.make(name, continuing_task=False).unwrapped, NATIVE[name]
+    maze_map = _grid_map(name)
+    env = gym.make("PointMaze_UMaze-v3", maze_map=maze_map, continuing_task=False).unwrapped
+    return env, _step_limit(CellMap(np.array(maze_map) == 1, 1.0))
+
+
+def _step_limit(cells: CellMap) -> int:
+    return int(math.ceil(STEPS_PER_CELL * max(cells.diameter(), 1) / 100) * 100)
+
+
+@dataclass(frozen=True)
+class Tasks:
+    """Start and goal positions of episodes, (n, 2) each."""
+
+    starts: np.ndarray
+    goals: np.ndarray
+
+
+class PointMassBatch:
+    """``n`` PointMaze episodes stepped side by side on one MuJoCo model.
+
+    Each copy's step is ``PointEnv.step``'s: the action clipped to [-1, 1], the velocity clipped
+    to [-5, 5] and set with ``mj_forward``, the action as control, one ``mj_step``. Observations
+    are PointMaze's: (x, y, vx, vy).
+    """
+
+    def __init__(self, model, n: int):
+        import mujoco
+
+        self._mujoco, self.model = mujoco, model
+        self.datas = [mujoco.MjData(model) for _ in range(n)]
+        self.obs = np.zeros((n, 4))
+
+    def reset(self, starts: np.ndarray) -> np.ndarray:
+        mujoco = self._mujoco
+        for data, xy in zip(self.datas, np.asarray(starts, dtype=np.float64)):
+            mujoco.mj_resetData(self.model, data)
+            data.qpos[:] = xy
+            data.qvel[:] = 0.0
+            mujoco.mj_forward(self.model, data)
+        self.obs[: len(starts), :2] = starts
+        self.obs[: len(starts), 2:] = 0.0
+        return self.obs[: len(starts)].copy()
+
+    def step(self, actions: np.ndarray, which: np.ndarray | None = None) -> np.ndarray:
+        """Step the copies ``which`` (all by default) with their actions; their new observations."""
+        mujoco, model = self._mujoco, self.model
+        actions = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+        which = np.arange(len(actions)) if which is None else which
+        for i, action in zip(which.tolist(), actions):
+            data = self.datas[i]
+            np.clip(data.qvel, -MAX_SPEED, MAX_SPEED, out=data.qvel)
+            mujoco.mj_forward(model, data)
+            data.ctrl[:] = action
+            mujoco.mj_step(model, data)
+            mujoco.mj_rnePostConstraint(model, data)
+            self.obs[i, :2] = data.qpos
+            self.obs[i, 2:] = data.qvel
+        return self.obs[which].copy()
+
+
+class PointMazeWorld:
+    """A PointMaze environment as the harness's world.
+
+    Args:
+        name: ``PointMaze_UMaze-v3``, ``PointMaze_Medium-v3``, ``PointMaze_Large-v3`` or
+            ``PointMaze_NAME`` for a grid world NAME of ours.
+        max_steps: The episode's step limit (default: the maze's registered limit; a map of ours:
+            as many steps a cell of its longest cell path as the Large maze's 800 over its 19,
+            rounded up to 100).
+    """
+
+    continuous = True
+    slip = 0.0
+    goal_mode = "position"
+
+    def __init__(self, name: str, max_steps: int | None = None):
+        self.name = name
+        self.env, default_steps = make_point_maze_env(name)
+        self.max_steps = int(max_steps or default_steps)
+        self.cells = CellMap.of_env(self.env)
+        self.model = self.env.point_env.model
+        self.dt = float(self.model.opt.timestep)
+        # A push from rest adds the most speed a step can add (the ball's damping only takes
+        # speed away), and the speed is clipped to 5 before every step: the i-th step of an episode
+        # moves a coordinate at most min(i * gain, 5 + gain) * dt.
+        probe = PointMassBatch(self.model, 1)
+        probe.reset(self.cells.centre(np.array([0])))
+        gain = abs(float(probe.step(np.array([[1.0, 1.0]]))[0, 2]))
+        self.max_axis_step = (MAX_SPEED + gain) * self.dt
+        farthest = (self.cells.n_cells + self.cells.rows + self.cells.cols) * self.cells.cell_size  # > any need
+        horizon = int(np.ceil(farthest / self.max_axis_step + (MAX_SPEED + gain) / max(gain, 1e-9))) + 1
+        speeds = np.minimum(gain * np.arange(1, horizon + 1), MAX_SPEED + gain)
+        self._reach = np.cumsum(speeds * self.dt)  # the farthest a coordinate gets in 1, 2, ... steps
+        self.layout = point_maze_layout(name)
+
+    def default_step_limit(self) -> int:
+        return self.max_steps
+
+    # --- the harness's protocol ------------------------------------------------------
+    def slips_from(self, rng: np.random.Generator):
+        return contextlib.nullcontext()
+
+    def sample_start_goal(self, rng: np.random.Generator, n: int | None = None):
+        """Start and goal positions as PointMaze draws them: two different free cells, each
+        position uniform within 0.25 cells of its cell's centre."""
+        count = 1 if n is None else n
+        cells = self.cells.n_cells
+        start_cell = rng.integers(cells, size=count)
+        goal_cell = (start_cell + 1 + rng.integers(cells - 1, size=count)) % cells if cells > 1 else start_cell
+        noise = rng.uniform(-POSITION_NOISE, POSITION_NOISE, size=(2, count, 2)) * self.cells.cell_size
+        starts = self.cells.centre(start_cell) + noise[0]
+        goals = self.cells.centre(goal_cell) + noise[1]
+        return (starts[0], goals[0]) if n is None else (starts, goals)
+
+    def task_keys(self, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """One hashable key per task, for keeping validation draws off the test's."""
+        pairs = np.ascontiguousarray(np.concatenate([starts, goals], axis=-1), dtype=np.float64)
+        return pairs.view(np.dtype((np.void, pairs.dtype.itemsize * 4))).ravel()
+
+    def reached(self, achieved: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """The environment's own success rule, vectorised."""
+        return self.env.compute_reward(achieved, goals, None) > 0
+
+    def steps_lower_bound(self, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """Fewer steps than no episode can take (docs/continuous.md gives the argument): a stretch
+        of path shorter than a cell side in the larger coordinate touches only cells that are all
+        eight-neighbours of each other, so a path that ends within the success radius of the goal
+        (a cell next to the goal's at most) is at least (d - 2) cell sides long in that coordinate,
+        d the cells' eight-neighbour distance; so is it at least the larger coordinate's distance
+        less the radius; and from rest the ball gains at most one push of speed a step."""
+        starts, goals = np.asarray(starts), np.asarray(goals)
+        d = self.cells.distances(diagonal=True)[self.cells.cell_of(starts), self.cells.cell_of(goals)]
+        straight = np.abs(goals - starts).max(axis=-1) - self.threshold
+        around = (d - 2) * self.cells.cell_size
+        return np.searchsorted(self._reach, np.maximum(straight, around)).astype(np.int64) + 1
+
+    @cached_property
+    def threshold(self) -> float:
+        """The success radius, read off the environment's rule (0.45 in PointMaze)."""
+        r = np.linspace(0.0, 2.0, 20001)
+        inside = self.reached(np.stack([r, np.zeros_like(r)], axis=1), np.zeros((len(r), 2)))
+        return float(r[inside].max())
+
+    def batch(self, n: int) -> PointMassBatch:
+        return PointMassBatch(self.model, n)
+
+    def features(self, obs: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """Network inputs: position and goal over the map's half extents, velocity over its limit."""
+        half = self.cells.half_extent
+        return np.concatenate(
+            [
+                (obs[..., :2] - self.cells.centre_xy) / half,
+                obs[..., 2:] / MAX_SPEED,
+                (goals - self.cells.centre_xy) / half,
+            ],
+            axis=-1,
+        ).astype(np.float32)
+
+
+def check_continuous(name: str) -> None:
+    """Refuse an unknown continuous world's name with one line, before anything is built."""
+    if name not in NATIVE:
+        _grid_map(name)
+
+
+class StepBound:
+    """What the grid oracle is to the grid worlds: here a lower bound on an episode's steps
+    (``PointMazeWorld.steps_lower_bound``), not the optimum."""
+
+    def __init__(self, world: PointMazeWorld):
+        self.world = world
+
+    def steps(self, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        return self.world.steps_lower_bound(starts, goals)
