@@ -17,6 +17,7 @@ nav:
       - Configuration: configuration.md
       - Studies: studies.md
       - Peers (SoRB, HierQ): peers.md
+      - Continuous worlds: continuous.md
       - Python API: api.md
   - Results:
       - Overview: results/index.md

@@ -42,8 +42,17 @@ def two_cells(tmp_path):
     return f"PointMaze_{path}"
 
 
-def _config(env: str, episodes: int, *sets: str):
-    return resolve_config("sac-her", env=env, episodes=episodes, overrides=parse_set([*SMALL, *sets]))
+@pytest.fixture
+def three_by_three(tmp_path):
+    path = tmp_path / "three.txt"
+    path.write_text("...\n...\n...\n")
+    return f"PointMaze_{path}"
+
+
+def _config(env: str, episodes: int, *sets: str, algo: str = "sac-her"):
+    learner = "agent.sac." if algo == "sac-her" else "agent.low_continuous."
+    small = [s.replace("agent.sac.", learner) for s in SMALL]
+    return resolve_config(algo, env=env, episodes=episodes, overrides=parse_set([*small, *sets]))
 
 
 def test_episodes_step_exactly_as_the_environment_steps_them():
@@ -130,6 +139,27 @@ def test_sac_her_resumes_bit_exactly(tmp_path, two_cells):
     assert strip(out / "metrics.csv") == strip(tmp_path / "whole" / "metrics.csv")
 
 
+def test_rcvl_on_a_small_continuous_maze_succeeds(tmp_path, three_by_three):
+    # measured: test success 0.93 after 80 episodes, 0.38 subgoals an episode (seed 0, AMD EPYC);
+    # the first evaluation reaches 0.05
+    cfg = _config(three_by_three, 80, algo="rcvl")
+    result = Trainer.create(cfg, tmp_path / "run", quiet=True).train()
+    assert result["success_rate"] >= 0.8
+    assert "subgoals_per_episode" in result and result["steps_over_optimal"] >= 1.0
+    rows = list(csv.DictReader((tmp_path / "run" / "metrics.csv").open()))
+    assert float(rows[0]["success_rate"]) <= 0.3 and float(rows[0]["subgoals_per_episode"]) > 1
+
+
+@pytest.mark.parametrize("algo", ["rcvl", "lrgp"])
+def test_a_hierarchy_on_a_continuous_world_resumes_bit_exactly(tmp_path, two_cells, algo):
+    cfg = _config(two_cells, 40, "protocol.test_at=[20]", algo=algo)
+    expected = Trainer.create(cfg, tmp_path / "whole", quiet=True).train()
+    out = tmp_path / "stopped"
+    Trainer.create(cfg, out, quiet=True).train(stop_when=lambda test: True)
+    resumed = Trainer.resume(out, quiet=True).train()
+    assert outcome(resumed) == outcome(expected)
+
+
 def test_a_run_draws_its_continuous_episodes(tmp_path, two_cells):
     out = tmp_path / "run"
     Trainer.create(_config(two_cells, 20, "agent.sac.learning_starts=100"), out, quiet=True).train()
@@ -140,9 +170,9 @@ def test_a_run_draws_its_continuous_episodes(tmp_path, two_cells):
 @pytest.mark.parametrize(
     "algo, env, message",
     [
-        ("ddqn-her", "PointMaze_UMaze-v3", "ddqn-her is the grid worlds' algorithm"),
-        ("rcvl", "PointMaze_UMaze-v3", "rcvl is the grid worlds' algorithm"),
-        ("sac-her", "FourRooms-15x15", "sac-her is a continuous world's algorithm"),
+        ("ddqn-her", "PointMaze_UMaze-v3", "ddqn-her runs on grid worlds, and PointMaze_UMaze-v3 is a continuous"),
+        ("rcrl", "PointMaze_UMaze-v3", "rcrl runs on grid worlds"),
+        ("sac-her", "FourRooms-15x15", "sac-her runs on continuous worlds, and FourRooms-15x15 is a grid world"),
         ("sac-her", "PointMaze_Nowhere", "unknown continuous world 'PointMaze_Nowhere'"),
     ],
 )

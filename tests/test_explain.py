@@ -14,7 +14,7 @@ from subgoal.experiments.setup import resolve_config
 
 @pytest.mark.parametrize("algo", sorted(ALGORITHMS))
 def test_every_key_of_every_algorithm_has_a_meaning(algo):
-    env = "PointMaze_Medium-v3" if ALGORITHMS[algo].cls.continuous else "FourRooms-31x31"
+    env = "FourRooms-31x31" if "grid" in ALGORITHMS[algo].cls.kinds else "PointMaze_Medium-v3"
     infos = key_infos(resolve_config(algo, env=env))
     assert [i.key for i in infos if i.meaning == "(undocumented)"] == []
     assert all(i.source for i in infos) and len({i.key for i in infos}) == len(infos)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import signal
 import subprocess
@@ -312,3 +313,12 @@ def test_a_run_saved_before_an_option_existed_loads_as_it_ran(tmp_path):
     (tmp_path / "config.yaml").write_text(yaml.safe_dump(data))
     old = load_run_config(tmp_path).agent  # saved before the keys: the behaviour it trained with
     assert tuple(getattr(old, k) for k in keys) == ("never", False, False, "never")
+
+
+def test_an_environment_step_budget_ends_training_at_the_first_evaluation_past_it(tmp_path):
+    out = train(tmp_path, "r", episodes=500, extra=["--set", "protocol.max_env_steps=1000"])
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    assert int(rows[-2]["env_steps"]) < 1000 <= int(rows[-1]["env_steps"])
+    test = json.loads((out / "test.json").read_text())
+    assert test["episodes_trained"] == int(rows[-1]["episode"]) < 500
+    assert latest_checkpoint(out / "checkpoints").name == f"ep-{int(rows[-1]['episode']):07d}"

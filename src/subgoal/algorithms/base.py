@@ -78,8 +78,8 @@ class Algorithm(ABC):
 
     name: ClassVar[str]
     hierarchical: ClassVar[bool] = False
-    # Whether it runs on the continuous worlds (worlds/point_maze.py) rather than the grid worlds.
-    continuous: ClassVar[bool] = False
+    # The kinds of world it runs on: "grid" (worlds/core.py), "continuous" (worlds/point_maze.py).
+    kinds: ClassVar[tuple[str, ...]] = ("grid",)
     # Whether some learner's updates can overlap the others' in a second process (the hierarchies').
     update_process: ClassVar[bool] = False
     # Bumped whenever the layout of ``state_dict`` changes; checkpoints of another layout are refused.
@@ -115,6 +115,11 @@ class Algorithm(ABC):
     def sized_defaults(cls, k: float) -> dict[str, Any]:
         """The algorithm's own defaults for a world whose longest path is ``k`` (> 1) times
         FourRooms-15x15's, as dotted keys (the size rule's shared keys are in experiments/sizing.py)."""
+        return {}
+
+    @classmethod
+    def continuous_defaults(cls) -> dict[str, Any]:
+        """The algorithm's own defaults on a continuous world, as dotted keys."""
         return {}
 
     def exploration(self, episode: int) -> float:

@@ -46,7 +46,7 @@ class FlatSACHER(Algorithm):
     """Goal-conditioned SAC with 'future' hindsight relabelling, on a continuous world."""
 
     name = "sac-her"
-    continuous = True
+    kinds = ("continuous",)
 
     def __init__(self, world, cfg: SACHERConfig, seed: int):
         super().__init__(world, cfg, seed)

@@ -68,6 +68,7 @@ class _Episode:
             low_actions=self.log.actions,
             low_next=self.log.nexts,
             low_goals=self.log.goals,
+            low_trajectories=self.log.trajectories or None,
             penalties=self.penalties,
             frames=self.frames,
         )
@@ -165,9 +166,7 @@ class GoalStackRunner(EpisodeRunner):
 
     def _reached(self, pose: int, entry: int, final: bool) -> bool:
         """Whether ``pose`` reaches a stack entry: the goal exactly, a subgoal as ``subgoal_match`` says."""
-        if final or self.cfg.subgoal_match == "pose":
-            return self.low.goal_of[pose] == entry
-        return self.low.cell_of[pose] == self._cell(entry)
+        return self.low.reached(pose, entry, final, by_cell=self.cfg.subgoal_match == "cell")
 
     def _cell(self, goal: int) -> int:
         return int(self.world.goal_cell(goal))

@@ -24,11 +24,13 @@ import numpy as np
 
 from subgoal.algorithms.base import Algorithm, EpisodeStats, TestResults, Trace
 from subgoal.algorithms.options import DecisionMode, check_choices, option
+from subgoal.hierarchy.continuous_low import ContinuousLowLearner, ContinuousLowLevel, horizon_steps
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord
 from subgoal.hierarchy.learners import HierarchyLearners, HighReward, HighTargets
 from subgoal.hierarchy.low_run import HorizonUnit, LowLevel
 from subgoal.hierarchy.reachability import ReachabilityIndex
 from subgoal.hierarchy.relabel import MCVariant
+from subgoal.learners.continuous_sac import ContinuousSACConfig
 from subgoal.learners.ddqn import DDQNConfig
 from subgoal.learners.her import HERConfig
 from subgoal.learners.sac import SACConfig
@@ -50,7 +52,8 @@ class HierarchyConfig:
         high: The high-level SAC (Table A.4).
         epsilon: Exploration of low actions and of the reachability test (Table A.3).
         her: Low-level hindsight relabelling over the whole episode (k = 1 'future').
-        low_horizon: H_l (Table A.2: 4).
+        low_horizon: H_l (Table A.2: 4). On a continuous world in cells: a run may take twice the
+            fewest primitive steps that carry the ball that many cell sides from rest.
         low_horizon_unit: ``"forward"`` (H_l forward moves, 2 H_l actions: the original code's
             meaning, our default) or ``"steps"`` (H_l primitive actions, the thesis's wording).
         high_horizon: H_h, the most proposals per episode and the penalty (Table A.2: 15).
@@ -89,6 +92,8 @@ class HierarchyConfig:
             go round the same loop until the proposals or the steps are spent. Off: the thesis.
         low_break_loops: Ours, test only: a greedy low run back on a pose it has stood on takes the
             best action it has not yet taken from there in this run (``LowLevel``). Off: the thesis.
+        low_continuous: Ours: the low level on a continuous world, goal-conditioned SAC with
+            continuous actions (``low`` is the grid's DDQN).
     """
 
     low: DDQNConfig = field(default_factory=DDQNConfig)
@@ -110,9 +115,11 @@ class HierarchyConfig:
     retry_stuck: bool = option(False, test_time=True, legacy=False, paper=False)
     retry_loops: bool = option(False, test_time=True, legacy=False, paper=False)
     low_break_loops: bool = option(False, test_time=True, legacy=False, paper=False)
+    low_continuous: ContinuousSACConfig = field(default_factory=ContinuousSACConfig)
 
     def validate(self) -> None:
         self.low.validate("low.")
+        self.low_continuous.validate("low_continuous.")
         self.high.validate("high.")
         self.epsilon.validate()
         self.her.validate()
@@ -206,6 +213,12 @@ class HierarchicalAgent(Algorithm):
 
     hierarchical = True
     update_process = True
+    kinds = ("grid", "continuous")
+
+    @classmethod
+    def continuous_defaults(cls) -> dict[str, Any]:
+        """Four hindsight goals a transition, as flat SAC+HER's (the HER paper's k)."""
+        return {"agent.her.relabels": 4}
 
     @classmethod
     def sized_defaults(cls, k: float) -> dict[str, Any]:
@@ -221,8 +234,15 @@ class HierarchicalAgent(Algorithm):
 
     def __init__(self, world: World, cfg: HierarchyConfig, seed: int, high_targets: HighTargets | None = None):
         super().__init__(world, cfg, seed)
+        self.on_cells = getattr(world, "continuous", False)
+        # What the levels above the low one see: the world, or a continuous world's grid of cells.
+        # (every state of the grid of cells faces direction 0: a pose goal is its cell's)
+        self.grid = World(world.layout, cfg.goal_mode, world.max_steps) if self.on_cells else world
+        low_learner = (
+            ContinuousLowLearner(world, self.grid, cfg.low_continuous, cfg.her, self.rngs) if self.on_cells else None
+        )
         self.learners = HierarchyLearners(
-            world,
+            self.grid,
             cfg.low,
             cfg.high,
             cfg.her,
@@ -234,18 +254,29 @@ class HierarchicalAgent(Algorithm):
             high_targets,
             cfg.high_step_cost,
             cfg.high_max_tuples,
+            low_learner,
         )
-        self.low_level = LowLevel(world, self.learners.low, cfg.low_horizon, cfg.low_horizon_unit)
+        if self.on_cells:
+            horizon = horizon_steps(world, cfg.low_horizon)
+            self.low_level = ContinuousLowLevel(world, self.grid, self.learners.low, horizon)
+        else:
+            self.low_level = LowLevel(world, self.learners.low, cfg.low_horizon, cfg.low_horizon_unit)
 
     def compose(self, proposer: Proposer, runner: type[EpisodeRunner]) -> None:
         """The agent's proposer, and its episode runner bound to the shared parts."""
         self.proposer = proposer
         self.runner = runner(
-            self.world, self.low_level, self.learners.reachable, proposer, self.cfg, self.rngs["explore"]
+            self.grid, self.low_level, self.learners.reachable, proposer, self.cfg, self.rngs["explore"]
         )
 
+    def _task(self, start, goal) -> tuple[int, int]:
+        """An episode's start pose and goal id; on a continuous world the ball is put at its start."""
+        if self.on_cells:
+            return self.low_level.begin(start, goal)
+        return int(start), int(goal)
+
     def train_episode(self, episode: int) -> EpisodeStats:
-        start, goal = self.world.sample_start_goal(self.rngs["episodes"])
+        start, goal = self._task(*self.world.sample_start_goal(self.rngs["episodes"]))
         record = self.runner.run(start, goal, self.cfg.epsilon(episode), train=True)
         self.learners.store(record)
         self.proposer.observe(record)
@@ -260,7 +291,7 @@ class HierarchicalAgent(Algorithm):
         return self.cfg.epsilon(episode)
 
     def test(self, starts: np.ndarray, goals: np.ndarray, rng: np.random.Generator) -> TestResults:
-        records = [self.runner.run(int(s), int(g), 0.0, train=False, test_rng=rng) for s, g in zip(starts, goals)]
+        records = [self.runner.run(*self._task(s, g), 0.0, train=False, test_rng=rng) for s, g in zip(starts, goals)]
         return TestResults(
             steps=np.array([r.steps for r in records]),
             success=np.array([r.success for r in records]),
@@ -270,11 +301,15 @@ class HierarchicalAgent(Algorithm):
             low_successes=sum(r.low_successes for r in records),
         )
 
-    def trace(self, start: int, goal: int, rng: np.random.Generator) -> Trace:
-        record = self.runner.run(start, goal, 0.0, train=False, record_frames=True, test_rng=rng)
+    def trace(self, start, goal, rng: np.random.Generator) -> Trace:
+        start_id, goal_id = self._task(start, goal)
+        record = self.runner.run(start_id, goal_id, 0.0, train=False, record_frames=True, test_rng=rng)
         poses = [p for p, _ in record.frames]
         stacks = [st for _, st in record.frames]
-        return Trace(goal=goal, poses=poses, stacks=stacks, success=record.success, solution=record.solution)
+        trace = Trace(goal=goal_id, poses=poses, stacks=stacks, success=record.success, solution=record.solution)
+        if self.on_cells:
+            trace.positions, trace.goal_position = np.asarray(self.low_level.positions), np.asarray(goal)
+        return trace
 
     def diagnostics(self) -> dict[str, float]:
         return {**self.learners.diagnostics(), **self.proposer.diagnostics()}

@@ -36,4 +36,4 @@ class LRGP(HierarchicalAgent):
 
     def __init__(self, world: World, cfg: LRGPConfig, seed: int):
         super().__init__(world, cfg, seed)
-        self.compose(ActorProposer(world, self.learners.high, cfg.require_allowed), GoalStackRunner)
+        self.compose(ActorProposer(self.grid, self.learners.high, cfg.require_allowed), GoalStackRunner)

@@ -230,6 +230,7 @@ class RCRL(HierarchicalAgent):
     """RCRL: the list of starting states of Algorithm 3 with the actor's proposals over the allowed goals."""
 
     name = "rcrl"
+    kinds = ("grid",)  # its manual positioning puts the agent on a chosen pose
 
     def __init__(self, world: World, cfg: RCRLConfig, seed: int):
         super().__init__(world, cfg, seed)

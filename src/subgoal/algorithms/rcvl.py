@@ -292,8 +292,12 @@ class RCVL(HierarchicalAgent):
     def __init__(self, world: World, cfg: RCVLConfig, seed: int):
         targets = functools.partial(value_estimated_targets, which=cfg.candidate_q) if cfg.value_estimation else None
         super().__init__(world, cfg, seed, high_targets=targets)
-        self.compose(VicinityProposer(world, self.learners.high, self.learners.low, cfg), GoalStackRunner)
+        self.compose(VicinityProposer(self.grid, self.learners.high, self.learners.low, cfg), GoalStackRunner)
 
     def prepare(self) -> int:
         """Preliminary vicinity acquisition (Algorithm 7); returns the environment steps it took."""
+        if self.on_cells and self.cfg.preliminary.samples:
+            raise ValueError(
+                "preliminary vicinity acquisition runs on the grid worlds: agent.preliminary.samples must be 0"
+            )
         return acquire_vicinity(self.cfg, self.world, self.low_level, self.learners, self.proposer.vicinity, self.rngs)

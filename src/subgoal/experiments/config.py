@@ -35,6 +35,9 @@ class ProtocolConfig:
         test_at: Episodes at which to run an extra full test, written to ``test-ep{N}.json``
             (one 50k run then gives the thesis's 25k and 50k figures).
         max_episode_steps: The world's step limit; null keeps 4 * (width + height), 120 at 15x15.
+        max_env_steps: Ours: training also ends at the first evaluation at or after this many
+            environment steps (0: no such budget), so that runs of different algorithms can be
+            given the same interaction (the continuous worlds' protocol).
         torch_threads: Torch intra-op threads, and numpy's BLAS threads (RCVL scores its candidates
             with numpy). 1 is fastest for these small networks on this machine
             (benchmarks/train_speed.py), and runs of a study share the cores.
@@ -52,6 +55,7 @@ class ProtocolConfig:
     checkpoint_every: int = 50
     test_at: tuple[int, ...] = ()
     max_episode_steps: int | None = None
+    max_env_steps: int = 0
     torch_threads: int = 1
     update_process: bool = False
 
@@ -71,6 +75,8 @@ class ProtocolConfig:
                 f"protocol.test_at {list(self.test_at)} lies beyond protocol.episodes ({self.episodes}): "
                 "that test would never run"
             )
+        if self.max_env_steps < 0:
+            raise ValueError(f"protocol.max_env_steps must be >= 0 (0: no budget), got {self.max_env_steps}")
         if self.max_episode_steps is not None and self.max_episode_steps <= 0:
             raise ValueError(f"protocol.max_episode_steps must be positive, got {self.max_episode_steps}")
 

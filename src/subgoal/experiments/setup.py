@@ -33,6 +33,8 @@ def machine_defaults(cfg: TrainConfig, hierarchical: bool) -> dict[str, Any]:
     core runs its low level's gradient steps there (``protocol.update_process``; the same run,
     about 1.5x sooner: README, performance)."""
     low = getattr(cfg.agent, "low", None)
+    if is_point_maze(cfg.env):  # the continuous low level learns in the agent's process
+        return {}
     if hierarchical and usable_cores() >= 2 and low is not None and low.device == "cpu":
         return {"protocol.update_process": True}
     return {}
@@ -80,9 +82,12 @@ def resolve_config(
     if derived:  # the world and device are known only once everything is read: read it again over them
         cfg = layered(derived)
     cfg.env = canonical_env(cfg.env)
-    if entry.cls.continuous != is_point_maze(cfg.env):
-        kind = "a continuous world's" if entry.cls.continuous else "the grid worlds'"
-        raise UsageError(f"{algo} is {kind} algorithm; {cfg.env} is not such a world (`subgoal envs` lists both kinds)")
+    kind = "continuous" if is_point_maze(cfg.env) else "grid"
+    if kind not in entry.cls.kinds:
+        raise UsageError(
+            f"{algo} runs on {' and '.join(entry.cls.kinds)} worlds, and {cfg.env} is a {kind} world "
+            "(`subgoal envs` lists both kinds)"
+        )
     try:
         cfg.validate()
     except ValueError as exc:
@@ -92,7 +97,9 @@ def resolve_config(
 
 def sized_keys(cfg: TrainConfig, preset: str) -> dict[str, Any]:
     """The keys the size rule gives a resolved configuration's algorithm in its world (before overrides)."""
-    if preset in UNSIZED_PRESETS or is_point_maze(cfg.env):  # a continuous world's limit is its own
+    if is_point_maze(cfg.env):  # a continuous world's step limit is its own
+        return algorithm_entry(cfg.algo).cls.continuous_defaults()
+    if preset in UNSIZED_PRESETS:
         return {}
     return sized_defaults(resolve_layout(cfg.env), algorithm_entry(cfg.algo).cls)
 

@@ -51,6 +51,10 @@ def describe_sizing(layout: Layout, cfg, sized: dict[str, Any]) -> str | None:
     if not kept:
         return None
     keys = ", ".join(f"{key}={value}" for key, value in kept.items())
+    if getattr(layout, "name", "").startswith("PointMaze_"):
+        return (
+            f"{layout.name} is a continuous world, so the algorithm's own defaults there set {keys} (`--set` overrides)"
+        )
     return (
         f"{layout.name}'s longest path is {scale(layout):.2f} times FourRooms-15x15's, so the size rule set {keys} "
         "(`--explain` says what each means; `--set` overrides)"

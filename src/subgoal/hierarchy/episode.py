@@ -39,6 +39,7 @@ class EpisodeRecord:
     penalties: list[tuple[int, int, int]]  # (state, subgoal, target) of illegal proposals
     frames: list[tuple[int, list[int]]] | None = None
     low_pieces: list[int] | None = None  # where continuous pieces of low transitions begin (RCRL)
+    low_trajectories: list | None = None  # a continuous world's low runs (``continuous_low.Trajectory``)
 
 
 @dataclass

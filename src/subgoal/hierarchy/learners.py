@@ -38,6 +38,8 @@ class HierarchyLearners:
         high_step_cost: With ``high_reward`` runs, the runs a primitive step adds to a tuple's cost.
         high_max_tuples: At most this many Monte-Carlo tuples an episode, drawn uniformly without
             replacement (from the ``"high"`` stream) among all its chains' tuples; 0 keeps all.
+        low_learner: The low level's learner when it is not the grid's DDQN (a continuous world's
+            ``ContinuousLowLearner``, which stores the episode's continuous runs itself).
     """
 
     def __init__(
@@ -54,13 +56,14 @@ class HierarchyLearners:
         high_targets: HighTargets | None = None,
         high_step_cost: float = 0.0,
         high_max_tuples: int = 0,
+        low_learner=None,
     ):
         self.world, self.her, self.mc_variant = world, her, mc_variant
         self.high_reward, self.high_horizon, self.low_learning = high_reward, high_horizon, low_learning
         self.high_step_cost = high_step_cost
         self.high_targets, self.high_max_tuples = high_targets, high_max_tuples
         self._her_rng, self._tuple_rng = rngs["explore"], rngs["high"]
-        self.low = GoalDDQN(world, low, rngs["replay"])
+        self.low = low_learner if low_learner is not None else GoalDDQN(world, low, rngs["replay"])
         self.high = GoalSAC(world, high, rngs["high"])
         self.reachable = ReachabilityIndex(world)
 
@@ -86,6 +89,9 @@ class HierarchyLearners:
             else:
                 penalty = -(self.high_horizon + self.high_step_cost * self.world.max_steps)
             self.high.store(s, a, np.full(len(s), penalty, np.float32), s, t, np.ones(len(s), bool))
+        if record.low_trajectories is not None:
+            self.low.store_trajectories(record.low_trajectories)
+            return
         pieces = record.low_pieces or [0]
         for lo, hi in zip(pieces, pieces[1:] + [len(record.low_states)]):
             self.store_low(

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -15,11 +15,13 @@ HorizonUnit = Literal["forward", "steps"]
 
 @dataclass
 class LowRun:
-    """One low run: the poses visited (start included), the actions, and whether it arrived."""
+    """One low run: the poses visited (start included), the actions, and whether it arrived; on a
+    continuous world also its continuous trajectory (``continuous_low.Trajectory``)."""
 
     poses: list[int]
     actions: list[int]
     achieved: bool
+    trajectory: Any = None
 
 
 @dataclass
@@ -32,6 +34,7 @@ class LowLog:
     goals: list[int] = field(default_factory=list)
     runs: int = 0
     successes: int = 0
+    trajectories: list = field(default_factory=list)
 
     @property
     def steps(self) -> int:
@@ -44,6 +47,8 @@ class LowLog:
         self.actions += run.actions
         self.nexts += run.poses[1:]
         self.goals += [target] * len(run.actions)
+        if run.trajectory is not None:
+            self.trajectories.append(run.trajectory)
 
 
 class LowLevel:
@@ -113,3 +118,10 @@ class LowLevel:
                 achieved = True
                 break
         return LowRun(poses, actions, achieved)
+
+    def reached(self, pose: int, entry: int, final: bool, by_cell: bool) -> bool:
+        """Whether ``pose`` reaches a stack entry: the goal exactly, a subgoal exactly or, with
+        ``by_cell``, on its cell."""
+        if final or not by_cell:
+            return self.goal_of[pose] == entry
+        return self.cell_of[pose] == int(self.world.goal_cell(entry))

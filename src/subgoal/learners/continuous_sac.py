@@ -192,7 +192,7 @@ class GoalSAC:
             self.gradient_steps += 1
         self._actor_layers = None
         stats.critic_loss, stats.actor_loss = critic_loss.item(), actor_loss.item()
-        stats.alpha, stats.q_mean = float(self.log_alpha.exp()), float(q1.mean())
+        stats.alpha, stats.q_mean = self.log_alpha.exp().item(), q1.mean().item()
         return stats
 
     # --- checkpoints (tensors, arrays and numbers only) --------------------------------

@@ -236,7 +236,11 @@ class PointMazeWorld:
         d = self.cells.distances(diagonal=True)[self.cells.cell_of(starts), self.cells.cell_of(goals)]
         straight = np.abs(goals - starts).max(axis=-1) - self.threshold
         around = (d - 2) * self.cells.cell_size
-        return np.searchsorted(self._reach, np.maximum(straight, around)).astype(np.int64) + 1
+        return self.steps_for_distance(np.maximum(straight, around))
+
+    def steps_for_distance(self, distance):
+        """The fewest steps from rest that move a coordinate ``distance`` (at least one)."""
+        return np.searchsorted(self._reach, distance).astype(np.int64) + 1
 
     @cached_property
     def threshold(self) -> float:

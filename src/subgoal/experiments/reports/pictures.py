@@ -27,7 +27,10 @@ def _render_continuous(world, algo, folder: Path, episodes: int, rng: np.random.
     written = []
     for k in range(episodes):
         start, goal = world.sample_start_goal(rng)
-        written.append(draw_continuous_trace(world, algo.trace(start, goal, rng), folder / f"episode-{k}.png"))
+        trace = algo.trace(start, goal, rng)
+        # the cells the episode's subgoals stood on: every stack entry above the goal
+        subgoals = sorted({int(algo.grid.goal_cell(e)) for stack in trace.stacks for e in stack[1:]})
+        written.append(draw_continuous_trace(world, trace, folder / f"episode-{k}.png", subgoals))
     return written
 
 

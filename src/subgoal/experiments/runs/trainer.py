@@ -308,7 +308,8 @@ class Trainer:
 
     # --- the loop ------------------------------------------------------------------
     def train(self, stop_when: Callable[[dict], bool] | None = None) -> dict:
-        """Train to ``protocol.episodes``, evaluating and checkpointing on the way; then test.
+        """Train to ``protocol.episodes`` (or to the first evaluation at or past
+        ``protocol.max_env_steps``), evaluating and checkpointing on the way; then test.
 
         ``stop_when`` sees every ``protocol.test_at`` result; when it says so, training ends there
         (checkpointed, no final test) and that result is returned: how benchmarks/time_to_solve.py
@@ -325,7 +326,7 @@ class Trainer:
             tic = time.perf_counter()
             if self.episode == 0:
                 self.env_steps += self.algo.prepare()
-            while self.episode < p.episodes:
+            while self.episode < p.episodes and not (self.episode % p.eval_every == 0 and self._budget_spent()):
                 stats = self.algo.train_episode(self.episode)
                 self.episode += 1
                 self.env_steps += stats.steps
@@ -343,7 +344,8 @@ class Trainer:
                         interim = self.final_test(write=False)
                         atomic_write_json(self.out / f"test-ep{self.episode}.json", interim)
                         stop = stop_when is not None and stop_when(interim)
-                    if self.episode % p.checkpoint_every == 0 or self.episode == p.episodes or stop:
+                    last = self.episode == p.episodes or self._budget_spent()
+                    if self.episode % p.checkpoint_every == 0 or last or stop:
                         self._checkpoint()
                     if stop:
                         return interim
@@ -355,6 +357,10 @@ class Trainer:
             bar.close()
             writer.close()
             self.release()  # this trainer writes no more, whether it finished or was stopped
+
+    def _budget_spent(self) -> bool:
+        budget = self.cfg.protocol.max_env_steps
+        return bool(budget) and self.env_steps >= budget
 
     def _evaluate_and_log(self, writer) -> dict:
         eval_index = self.episode // self.cfg.protocol.eval_every
