@@ -62,13 +62,14 @@ def test_episodes_step_exactly_as_the_environment_steps_them():
     start, _ = world.sample_start_goal(rng)
     env.reset(seed=0)
     env.point_env.set_state(start, np.zeros(2))
-    batch = world.batch(3)
+    batch, single = world.batch(3), world.batch(1)
     batch.reset(np.repeat(start[None], 3, axis=0))
+    single.reset(start[None])
     for _ in range(400):  # into walls and beyond the action bounds, which the environment clips
         action = rng.uniform(-1.5, 1.5, size=2)
         expected = env.step(action)[0]["observation"]
         stepped = batch.step(np.repeat(action[None], 2, axis=0), np.array([0, 2]))
-        assert (stepped == expected).all()
+        assert (stepped == expected).all() and (single.step_one(action) == expected).all()
     assert (batch.obs[1] == np.r_[start, 0.0, 0.0]).all()  # a copy not stepped stays where it was
 
 

@@ -62,15 +62,14 @@ class FlatSACHER(Algorithm):
         obs = [self._sim.reset(start[None])[0]]
         actions, success = [], False
         warmup = explore and self.env_steps < self.cfg.sac.learning_starts
-        goal_row = goal[None]
         for _ in range(world.max_steps):
             if warmup:
                 action = rng.uniform(-1.0, 1.0, size=2).astype(np.float32)
             else:
-                action = self.sac.act(world.features(obs[-1][None], goal_row), rng if explore else None)[0]
-            obs.append(self._sim.step(action[None])[0])
+                action = self.sac.act(world.features_one(obs[-1], goal), rng if explore else None)[0]
+            obs.append(self._sim.step_one(action))
             actions.append(action)
-            if world.reached(obs[-1][None, :2], goal_row)[0]:
+            if world.reached_one(obs[-1][0], obs[-1][1], goal):
                 success = True
                 break
         return np.asarray(obs), np.asarray(actions, dtype=np.float32), success

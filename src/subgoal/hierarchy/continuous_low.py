@@ -209,23 +209,21 @@ class ContinuousLowLevel:
         same state twice."""
         world, learner = self.world, self.learner
         aim = self._aim(target)
-        aim_row = aim[None]
+        by_cell = target_cell is not None and target != self._goal_id  # a subgoal matched by its cell
         obs, actions, poses = [self._obs], [], [start]
         achieved = False
         for _ in range(min(self.horizon, steps_left)):
-            action = learner.act(world.features(obs[-1][None], aim_row), rng)[0]
-            nxt = self._sim.step(action[None])[0]
+            action = learner.act(world.features_one(obs[-1], aim), rng)[0]
+            nxt = self._sim.step_one(action)
             obs.append(nxt)
             actions.append(action)
-            cell = int(world.cells.cell_of(nxt[:2]))
+            x, y = float(nxt[0]), float(nxt[1])
+            cell = world.cells.cell_of_point(x, y)
             poses.append(cell * N_DIRS)
-            self.positions.append(nxt[:2].copy())
+            self.positions.append(nxt[:2])
             if record is not None:
                 record.append(poses[-1])
-            if target_cell is not None and target != self._goal_id:  # a subgoal matched by its cell
-                achieved = cell == target_cell
-            else:
-                achieved = bool(world.reached(nxt[None, :2], aim_row)[0])
+            achieved = cell == target_cell if by_cell else world.reached_one(x, y, aim)
             if achieved:
                 break
         self._obs = obs[-1]

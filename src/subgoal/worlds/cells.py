@@ -11,6 +11,7 @@ that is not installed is never touched.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import gymnasium as gym
@@ -50,6 +51,7 @@ class CellMap:
         self.n_cells = len(rows)
         self._id = np.full(walls.shape, -1, dtype=np.int64)
         self._id[rows, cols] = np.arange(self.n_cells)
+        self._id_rows: list[list[int]] = self._id.tolist()
         self._distances: np.ndarray | None = None
         self._before: np.ndarray | None = None
         self._diagonal: np.ndarray | None = None
@@ -88,6 +90,14 @@ class CellMap:
         ids = np.full(row.shape, -1, dtype=np.int64)
         ids[inside] = self._id[row[inside], col[inside]]
         return ids
+
+    def cell_of_point(self, x: float, y: float) -> int:
+        """``cell_of`` for one position, without numpy's per-call cost (an episode's every step)."""
+        col = math.floor((x - self.centre_xy[0] + self.half_extent[0]) / self.cell_size)
+        row = math.floor(-(y - self.centre_xy[1] - self.half_extent[1]) / self.cell_size)
+        if 0 <= row < self.rows and 0 <= col < self.cols:
+            return self._id_rows[row][col]
+        return -1
 
     def centre(self, cells: np.ndarray) -> np.ndarray:
         """The centres of cell ids, (..., 2)."""

@@ -161,6 +161,22 @@ class PointMassBatch:
             self.obs[i, 2:] = data.qvel
         return self.obs[which].copy()
 
+    def step_one(self, action: np.ndarray) -> np.ndarray:
+        """``step`` of the first copy alone, without the batch's array handling: a training
+        episode's every step."""
+        mujoco, model, data = self._mujoco, self.model, self.datas[0]
+        vx, vy = data.qvel.tolist()
+        data.qvel[:] = (min(max(vx, -MAX_SPEED), MAX_SPEED), min(max(vy, -MAX_SPEED), MAX_SPEED))
+        mujoco.mj_forward(model, data)
+        ax, ay = action.tolist()
+        data.ctrl[:] = (min(max(ax, -1.0), 1.0), min(max(ay, -1.0), 1.0))
+        mujoco.mj_step(model, data)
+        mujoco.mj_rnePostConstraint(model, data)
+        obs = self.obs[0]
+        obs[:2] = data.qpos
+        obs[2:] = data.qvel
+        return obs.copy()
+
 
 class PointMazeWorld:
     """A PointMaze environment as the harness's world.
@@ -244,13 +260,35 @@ class PointMazeWorld:
 
     @cached_property
     def threshold(self) -> float:
-        """The success radius, read off the environment's rule (0.45 in PointMaze)."""
-        r = np.linspace(0.0, 2.0, 20001)
-        inside = self.reached(np.stack([r, np.zeros_like(r)], axis=1), np.zeros((len(r), 2)))
-        return float(r[inside].max())
+        """The success radius, read off the environment's rule by bisection to the last distance
+        it accepts (0.45 in PointMaze)."""
+        lo, hi = 0.0, 2.0 * self.cells.cell_size  # inside, outside
+
+        def inside(r: float) -> bool:
+            return bool(self.reached(np.array([[r, 0.0]]), np.zeros((1, 2)))[0])
+
+        if not inside(lo) or inside(hi):
+            raise UsageError(f"{self.name}'s success rule is not a radius around the goal")
+        while np.nextafter(lo, hi) < hi:
+            mid = (lo + hi) / 2
+            if mid in (lo, hi):
+                break
+            lo, hi = (mid, hi) if inside(mid) else (lo, mid)
+        return lo
+
+    def reached_one(self, x: float, y: float, goal: np.ndarray) -> bool:
+        """``reached`` for one position: the same Euclidean distance against the same radius."""
+        dx, dy = x - goal[0], y - goal[1]
+        return math.sqrt(dx * dx + dy * dy) <= self.threshold
 
     def batch(self, n: int) -> PointMassBatch:
         return PointMassBatch(self.model, n)
+
+    def features_one(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """``features`` of one observation and goal, as a (1, 6) row."""
+        (cx, cy), (hx, hy) = self.cells.centre_xy, self.cells.half_extent
+        row = [(obs[0] - cx) / hx, (obs[1] - cy) / hy, obs[2] / MAX_SPEED, obs[3] / MAX_SPEED]
+        return np.array([row + [(goal[0] - cx) / hx, (goal[1] - cy) / hy]], dtype=np.float32)
 
     def features(self, obs: np.ndarray, goals: np.ndarray) -> np.ndarray:
         """Network inputs: position and goal over the map's half extents, velocity over its limit."""
