@@ -24,7 +24,7 @@ from subgoal.worlds import BatchedWorld, World, resolve_layout
 WORLD = "FourRooms-15x15"
 
 
-def _median_rate(run, steps_per_call: int, seconds: float) -> float:
+def median_rate(run, steps_per_call: int, seconds: float) -> float:
     run()  # warm-up
     rates = []
     for _ in range(5):
@@ -70,16 +70,16 @@ def main() -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}")
     rows = []
     env = gym.make(f"subgoal/{WORLD}-v0").unwrapped
-    rows.append((f"{WORLD}: GridEnv.step (Gymnasium API)", _median_rate(*single_env(env), args.seconds)))
+    rows.append((f"{WORLD}: GridEnv.step (Gymnasium API)", median_rate(*single_env(env), args.seconds)))
     wrapped = gym.make(f"subgoal/{WORLD}-v0")
-    rows.append((f"{WORLD}: gym.make(...) with its wrappers", _median_rate(*single_env(wrapped), args.seconds)))
+    rows.append((f"{WORLD}: gym.make(...) with its wrappers", median_rate(*single_env(wrapped), args.seconds)))
     for n in (1, 64, 4096):
-        rows.append((f"{WORLD}: BatchedWorld, {n} episodes", _median_rate(*batched(n), args.seconds)))
+        rows.append((f"{WORLD}: BatchedWorld, {n} episodes", median_rate(*batched(n), args.seconds)))
     try:
         import minigrid  # noqa: F401
 
         mg = gym.make("MiniGrid-FourRooms-v0")
-        rows.append(("minigrid MiniGrid-FourRooms-v0 (gym.make)", _median_rate(*single_env(mg, 2000), args.seconds)))
+        rows.append(("minigrid MiniGrid-FourRooms-v0 (gym.make)", median_rate(*single_env(mg, 2000), args.seconds)))
     except ImportError:
         rows.append(("minigrid MiniGrid-FourRooms-v0: not installed (pip install -e .[bench])", float("nan")))
     width = max(len(r[0]) for r in rows)

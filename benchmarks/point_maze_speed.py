@@ -1,6 +1,6 @@
 """PointMaze stepping speed: Gymnasium-Robotics' ``env.step`` against the harness's batched
-stepping of the same MuJoCo model (``PointMassBatch``, tested equal step by step), at 1 and 250
-episodes side by side, in one run.
+stepping of the same MuJoCo model (``PointMassBatch``, tested equal step by step): one episode as
+training steps it, and 1 and 250 episodes side by side as a test does, in one run.
 
     python benchmarks/point_maze_speed.py [--seconds 2] [--env PointMaze_Medium-v3]
 
@@ -11,25 +11,12 @@ compare the ratios.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
 import numpy as np
+from env_speed import median_rate  # the timing of the grid worlds' figures
 
 from subgoal.experiments.machine import machine
 from subgoal.worlds.point_maze import PointMazeWorld
-
-
-def _median_rate(run, steps_per_call: int, seconds: float) -> float:
-    run()
-    rates = []
-    for _ in range(5):
-        calls, tic = 0, time.perf_counter()
-        while time.perf_counter() - tic < seconds / 5:
-            run()
-            calls += 1
-        rates.append(calls * steps_per_call / (time.perf_counter() - tic))
-    return statistics.median(rates)
 
 
 def main() -> None:
@@ -47,7 +34,16 @@ def main() -> None:
         for a in actions:
             env.step(a)
 
-    rows = [("env.step (Gymnasium-Robotics)", _median_rate(gym_steps, len(actions), args.seconds))]
+    rows = [("env.step (Gymnasium-Robotics)", median_rate(gym_steps, len(actions), args.seconds))]
+    one = world.batch(1)
+    one.reset(world.sample_start_goal(rng, 1)[0])
+    single = actions.astype(np.float32)
+
+    def stepped_one():
+        for a in single:
+            one.step_one(a)
+
+    rows.append(("PointMassBatch.step_one (training)", median_rate(stepped_one, len(single), args.seconds)))
     for n in (1, 250):
         batch = world.batch(n)
         batch.reset(world.sample_start_goal(rng, n)[0])
@@ -57,7 +53,7 @@ def main() -> None:
             for a in block:
                 batch.step(a)
 
-        rows.append((f"PointMassBatch, {n} episodes", _median_rate(batched, 10 * n, args.seconds)))
+        rows.append((f"PointMassBatch, {n} episodes", median_rate(batched, 10 * n, args.seconds)))
     print(f"{args.env} on {machine()}, one core")
     base = rows[0][1]
     for name, rate in rows:

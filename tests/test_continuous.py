@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from helpers import outcome
 
+import subgoal
 from subgoal.cli import main
 from subgoal.experiments.config import parse_set
 from subgoal.experiments.runs.checkpoint import latest_checkpoint
@@ -166,6 +167,9 @@ def test_a_run_draws_its_continuous_episodes(tmp_path, two_cells):
     Trainer.create(_config(two_cells, 20, "agent.sac.learning_starts=100"), out, quiet=True).train()
     assert main(["render", str(out), "--episodes", "2"]) == 0
     assert sorted(p.name for p in (out / "pictures").iterdir()) == ["episode-0.png", "episode-1.png"]
+    run = subgoal.load(out)  # and it acts on PointMaze's own observations
+    action = run.act({"observation": np.array([0.2, 0.1, 0.0, 0.0]), "desired_goal": np.array([0.5, 0.0])})
+    assert action.shape == (2,) and (np.abs(action) <= 1).all()
 
 
 @pytest.mark.parametrize(

@@ -57,8 +57,9 @@ def train(
     """Train ``algo`` on ``env`` into a run directory, as ``subgoal train`` does, and return the run.
 
     Args:
-        algo: ``ddqn``, ``ddqn-her``, ``lrgp``, ``rcrl`` or ``rcvl``.
-        env: Any world name, Gymnasium id or map file.
+        algo: ``ddqn``, ``ddqn-her``, ``lrgp``, ``rcrl``, ``rcvl``, ``sorb``, ``hierq`` or, on a
+            continuous world, ``sac-her`` (``rcvl`` and ``lrgp`` run there too).
+        env: Any world name, Gymnasium id or map file, or a continuous world (``PointMaze_...``).
         episodes: Training episodes (default: the configuration's, 25,000; the thesis preset 50,000).
         seed: The one seed of the run.
         out: The run directory (default ``runs/ALGO-ENV-sSEED``, as the command line).
@@ -140,8 +141,9 @@ class Run:
         self._goal: int | None = None
         self._rng = np.random.default_rng([self.config.seed, 0x5EED])
 
-    def act(self, obs: dict) -> int:
-        """The agent's action for a Gymnasium observation ``{"state": (x, y, dir), "goal": ...}`` of its world.
+    def act(self, obs: dict):
+        """The agent's action for a Gymnasium observation ``{"state": (x, y, dir), "goal": ...}`` of its world
+        (on a continuous world: PointMaze's ``{"observation", "desired_goal", ...}``, flat SAC+HER only).
 
         The whole hierarchy decides: the greedy episode from this state (subgoal proposals, then the
         low level's actions) is planned once and followed; an observation off that plan (another
@@ -149,6 +151,14 @@ class Run:
         hierarchy gave up, say) it turns left.
         """
         algo, world = self._trainer.algo, self._trainer.world
+        if getattr(world, "continuous", False):
+            if algo.hierarchical:
+                raise UsageError(
+                    "a hierarchy on a continuous world keeps the ball's state in its own episodes: "
+                    "use Run.evaluate or subgoal render, not act"
+                )
+            state, goal_xy = np.asarray(obs["observation"], dtype=np.float64), np.asarray(obs["desired_goal"])
+            return algo.sac.act(world.features_one(state, goal_xy))[0]
         if self.config.algo == "rcrl":
             raise UsageError("RCRL moves its agent by hand (manual positioning): it cannot act in an environment")
         pose = world.pose_of(np.asarray(obs["state"]).tolist())

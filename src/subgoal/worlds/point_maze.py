@@ -145,36 +145,31 @@ class PointMassBatch:
         self.obs[: len(starts), 2:] = 0.0
         return self.obs[: len(starts)].copy()
 
+    def _advance(self, data, ax: float, ay: float) -> None:
+        mujoco = self._mujoco
+        vx, vy = data.qvel.tolist()
+        data.qvel[:] = (min(max(vx, -MAX_SPEED), MAX_SPEED), min(max(vy, -MAX_SPEED), MAX_SPEED))
+        mujoco.mj_forward(self.model, data)
+        data.ctrl[:] = (min(max(ax, -1.0), 1.0), min(max(ay, -1.0), 1.0))
+        mujoco.mj_step(self.model, data)
+        mujoco.mj_rnePostConstraint(self.model, data)
+
     def step(self, actions: np.ndarray, which: np.ndarray | None = None) -> np.ndarray:
         """Step the copies ``which`` (all by default) with their actions; their new observations."""
-        mujoco, model = self._mujoco, self.model
-        actions = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
         which = np.arange(len(actions)) if which is None else which
-        for i, action in zip(which.tolist(), actions):
+        for i, (ax, ay) in zip(which.tolist(), np.asarray(actions, dtype=np.float64).tolist()):
             data = self.datas[i]
-            np.clip(data.qvel, -MAX_SPEED, MAX_SPEED, out=data.qvel)
-            mujoco.mj_forward(model, data)
-            data.ctrl[:] = action
-            mujoco.mj_step(model, data)
-            mujoco.mj_rnePostConstraint(model, data)
-            self.obs[i, :2] = data.qpos
-            self.obs[i, 2:] = data.qvel
+            self._advance(data, ax, ay)
+            self.obs[i] = (*data.qpos, *data.qvel)
         return self.obs[which].copy()
 
     def step_one(self, action: np.ndarray) -> np.ndarray:
         """``step`` of the first copy alone, without the batch's array handling: a training
         episode's every step."""
-        mujoco, model, data = self._mujoco, self.model, self.datas[0]
-        vx, vy = data.qvel.tolist()
-        data.qvel[:] = (min(max(vx, -MAX_SPEED), MAX_SPEED), min(max(vy, -MAX_SPEED), MAX_SPEED))
-        mujoco.mj_forward(model, data)
-        ax, ay = action.tolist()
-        data.ctrl[:] = (min(max(ax, -1.0), 1.0), min(max(ay, -1.0), 1.0))
-        mujoco.mj_step(model, data)
-        mujoco.mj_rnePostConstraint(model, data)
+        data = self.datas[0]
+        self._advance(data, *np.asarray(action, dtype=np.float64).tolist())
         obs = self.obs[0]
-        obs[:2] = data.qpos
-        obs[2:] = data.qvel
+        obs[:] = (*data.qpos, *data.qvel)
         return obs.copy()
 
 
