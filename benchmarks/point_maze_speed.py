@@ -16,6 +16,7 @@ import numpy as np
 from env_speed import median_rate  # the timing of the grid worlds' figures
 
 from subgoal.experiments.machine import machine
+from subgoal.worlds import resolve_layout
 from subgoal.worlds.point_maze import PointMazeWorld
 
 
@@ -24,7 +25,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=2.0)
     parser.add_argument("--env", default="PointMaze_Medium-v3")
     args = parser.parse_args()
-    world = PointMazeWorld(args.env)
+    world = PointMazeWorld(args.env, resolve_layout(args.env))
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, size=(100, 2))
     env = world.env

@@ -22,6 +22,7 @@ import numpy as np
 
 from subgoal.experiments.machine import machine
 from subgoal.experiments.runs.evaluation import final_test_draws
+from subgoal.worlds import resolve_layout
 from subgoal.worlds.point_maze import PointMazeWorld, StepBound
 
 
@@ -37,7 +38,7 @@ def main() -> None:
     from stable_baselines3 import SAC, HerReplayBuffer
 
     torch.set_num_threads(1)
-    world = PointMazeWorld(args.env)
+    world = PointMazeWorld(args.env, resolve_layout(args.env))
     env = gym.wrappers.TimeLimit(world.env, world.max_steps)  # its own copy of the maze, our step limit
     model = SAC(
         "MultiInputPolicy",
@@ -52,8 +53,10 @@ def main() -> None:
     model.learn(total_timesteps=args.steps)
     wall = time.perf_counter() - tic
 
-    starts, goals, _ = final_test_draws(PointMazeWorld(args.env), args.seed, args.test_episodes)
-    tester = PointMazeWorld(args.env)
+    starts, goals, _ = final_test_draws(
+        PointMazeWorld(args.env, resolve_layout(args.env)), args.seed, args.test_episodes
+    )
+    tester = PointMazeWorld(args.env, resolve_layout(args.env))
     batch = tester.batch(len(starts))
     obs = batch.reset(starts)
     steps = np.zeros(len(starts), dtype=np.int64)

@@ -22,6 +22,7 @@ PROTOCOL = {
     "protocol.checkpoint_every": 50,  # ours: no effect on a run
     "protocol.test_at": [],  # ours: no effect on a run
     "protocol.max_episode_steps": None,  # T silent; OC the env's 4 (w + h) = 120
+    "protocol.max_env_steps": 0,  # T counts episodes, no budget of environment steps
     "protocol.torch_threads": 1,  # ours: no effect on a run
     "protocol.update_process": False,  # ours: no effect on a run
 }
@@ -77,8 +78,23 @@ def nested(prefix: str, table: dict) -> dict:
     return {f"{prefix}{k}": v for k, v in table.items()}
 
 
+# The low level of the continuous worlds (Haarnoja et al. 2018); no key of it acts on a grid world.
+CONTINUOUS_LOW = {
+    "hidden": [256, 256],
+    "lr": 3e-4,
+    "gamma": 0.99,
+    "tau": 0.005,
+    "buffer_size": 1_000_000,
+    "batch_size": 256,
+    "updates_per_step": 1.0,
+    "learning_starts": 1000,
+    "init_alpha": 1.0,
+    "target_entropy_scale": 1.0,
+}
+
 HIERARCHY_THESIS = {
     **nested("agent.low.", DDQN_THESIS),
+    **nested("agent.low_continuous.", CONTINUOUS_LOW),
     **nested("agent.high.", SAC_THESIS),
     **nested("agent.", EPSILON),
     **nested("agent.", HER_THESIS),

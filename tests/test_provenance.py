@@ -9,10 +9,10 @@ import json
 from pathlib import Path
 
 import pytest
-import yaml
 
 from subgoal.experiments.config import to_dict
 from subgoal.experiments.reports.study_report import load_study_dir
+from subgoal.experiments.setup import load_run_config
 from subgoal.experiments.studies.executors import trial_dir
 
 PEERS = Path(__file__).resolve().parents[1] / "results" / "runs" / "studies" / "peers"
@@ -27,8 +27,9 @@ def test_the_peers_archive_holds_trials():
 def test_an_archived_peers_trial_ran_its_study_configuration(name):
     study = load_study_dir(PEERS)
     trial = next(t for t in study.trials if t.name == name)
-    ran = yaml.safe_load((trial_dir(PEERS, trial) / "config.yaml").read_text())
-    assert ran == to_dict(trial.config())
+    # as it loads: a key added after the run (one that changes nothing it did) has its default
+    ran = load_run_config(trial_dir(PEERS, trial))
+    assert to_dict(ran) == to_dict(trial.config())
 
 
 @pytest.mark.parametrize("record", sorted((PEERS / "choices").glob("*.json")), ids=lambda p: p.stem)

@@ -25,11 +25,12 @@ def _cmd_envs(args: argparse.Namespace) -> int:
 
 
 def _list_continuous() -> None:
-    from subgoal.worlds.point_maze import PREFIX, continuous_catalogue
+    from subgoal.worlds.point_maze import PREFIX
+    from subgoal.worlds.registry import continuous_worlds
 
     print("\nContinuous worlds (MuJoCo PointMaze; algorithm sac-her):")
     try:
-        rows = continuous_catalogue()
+        rows = continuous_worlds()
     except UsageError as exc:
         print(f"  {exc}")
         return

@@ -42,17 +42,6 @@ def is_point_maze(name: str) -> bool:
     return name.startswith(PREFIX)
 
 
-def continuous_catalogue() -> list[tuple[str, int, int, str]]:
-    """The listed continuous worlds: name, free cells, step limit, note (needs the extra)."""
-    rows = []
-    for name in (*NATIVE, GIANT):
-        walls = point_maze_layout(name).walls
-        cells = CellMap(walls, 1.0)
-        note = "Gymnasium-Robotics" if name in NATIVE else "ours: a braid maze as large as the giant mazes"
-        rows.append((name, cells.n_cells, NATIVE.get(name) or _step_limit(cells), note))
-    return rows
-
-
 def _gym():
     try:
         import gymnasium as gym
@@ -66,17 +55,11 @@ def _gym():
     return gym
 
 
-def _grid_map(name: str) -> list[list[int]]:
-    """The maze map of ``PointMaze_NAME`` for a grid world NAME of ours, walled round."""
-    from subgoal.worlds.registry import resolve_layout
-
-    try:
-        walls = resolve_layout(name[len(PREFIX) :]).walls
-    except ValueError as exc:
-        raise UsageError(f"unknown continuous world {name!r}: {exc}") from None
-    walled = np.ones((walls.shape[0] + 2, walls.shape[1] + 2), dtype=int)
-    walled[1:-1, 1:-1] = walls
-    return walled.tolist()
+def walled(walls: np.ndarray) -> list[list[int]]:
+    """A grid world's walls as a PointMaze map, walled round (1 a wall)."""
+    maze_map = np.ones((walls.shape[0] + 2, walls.shape[1] + 2), dtype=int)
+    maze_map[1:-1, 1:-1] = walls
+    return maze_map.tolist()
 
 
 def _native_map(name: str) -> list[list[int]]:
@@ -90,21 +73,29 @@ def _native_map(name: str) -> list[list[int]]:
     }[name]
 
 
-def point_maze_layout(name: str) -> Layout:
-    """A continuous world's map as a grid layout (its cells; 1 a wall): for its name in the
-    records and for pictures."""
-    maze_map = _native_map(name) if name in NATIVE else _grid_map(name)
-    return Layout(name, np.array(maze_map) == 1)
-
-
-def make_point_maze_env(name: str):
-    """The Gymnasium-Robotics environment behind a continuous world's name, and its step limit."""
-    gym = _gym()
+def point_maze_layout(name: str, grid: Layout | None = None) -> Layout:
+    """A continuous world's map as a grid layout (1 a wall): Gymnasium-Robotics' own maze, or for
+    ``PointMaze_NAME`` the grid world NAME's layout ``grid`` walled round."""
     if name in NATIVE:
-        return gym.make(name, continuing_task=False).unwrapped, NATIVE[name]
-    maze_map = _grid_map(name)
-    env = gym.make("PointMaze_UMaze-v3", maze_map=maze_map, continuing_task=False).unwrapped
-    return env, _step_limit(CellMap(np.array(maze_map) == 1, 1.0))
+        return Layout(name, np.array(_native_map(name)) == 1)
+    if grid is None:
+        raise UsageError(f"{name} is a grid world's map as a PointMaze: give that world's layout")
+    return Layout(name, np.array(walled(grid.walls)) == 1)
+
+
+def step_limit(layout: Layout) -> int:
+    """A continuous world's step limit: its registered one, or for a map of ours as many steps a
+    cell of its longest cell path as the Large maze's 800 over its 19, rounded up to 100."""
+    return NATIVE.get(layout.name) or _step_limit(CellMap(layout.walls, 1.0))
+
+
+def make_point_maze_env(layout: Layout):
+    """The Gymnasium-Robotics environment of a continuous world's layout."""
+    gym = _gym()
+    if layout.name in NATIVE:
+        return gym.make(layout.name, continuing_task=False).unwrapped
+    maze_map = layout.walls.astype(int).tolist()
+    return gym.make("PointMaze_UMaze-v3", maze_map=maze_map, continuing_task=False).unwrapped
 
 
 def _step_limit(cells: CellMap) -> int:
@@ -179,19 +170,19 @@ class PointMazeWorld:
     Args:
         name: ``PointMaze_UMaze-v3``, ``PointMaze_Medium-v3``, ``PointMaze_Large-v3`` or
             ``PointMaze_NAME`` for a grid world NAME of ours.
-        max_steps: The episode's step limit (default: the maze's registered limit; a map of ours:
-            as many steps a cell of its longest cell path as the Large maze's 800 over its 19,
-            rounded up to 100).
+        layout: Its map (``worlds.resolve_layout(name)``); needed for ``PointMaze_NAME``.
+        max_steps: The episode's step limit (default: ``step_limit``).
     """
 
     continuous = True
     slip = 0.0
     goal_mode = "position"
 
-    def __init__(self, name: str, max_steps: int | None = None):
+    def __init__(self, name: str, layout: Layout | None = None, max_steps: int | None = None):
         self.name = name
-        self.env, default_steps = make_point_maze_env(name)
-        self.max_steps = int(max_steps or default_steps)
+        self.layout = layout or point_maze_layout(name)
+        self.env = make_point_maze_env(self.layout)
+        self.max_steps = int(max_steps or step_limit(self.layout))
         self.cells = CellMap.of_env(self.env)
         self.model = self.env.point_env.model
         self.dt = float(self.model.opt.timestep)
@@ -206,7 +197,6 @@ class PointMazeWorld:
         horizon = int(np.ceil(farthest / self.max_axis_step + (MAX_SPEED + gain) / max(gain, 1e-9))) + 1
         speeds = np.minimum(gain * np.arange(1, horizon + 1), MAX_SPEED + gain)
         self._reach = np.cumsum(speeds * self.dt)  # the farthest a coordinate gets in 1, 2, ... steps
-        self.layout = point_maze_layout(name)
 
     def default_step_limit(self) -> int:
         return self.max_steps
@@ -296,12 +286,6 @@ class PointMazeWorld:
             ],
             axis=-1,
         ).astype(np.float32)
-
-
-def check_continuous(name: str) -> None:
-    """Refuse an unknown continuous world's name with one line, before anything is built."""
-    if name not in NATIVE:
-        _grid_map(name)
 
 
 class StepBound:

@@ -18,10 +18,11 @@ from pathlib import Path
 
 import gymnasium as gym
 
+from subgoal.errors import UsageError
 from subgoal.worlds.families import room_grid_from_name, spiral_map
 from subgoal.worlds.layout import Layout, empty_map, four_rooms_map, rooms_map
 from subgoal.worlds.mazes import MAZE_NAME, check_maze, maze_map
-from subgoal.worlds.point_maze import check_continuous, is_point_maze, point_maze_layout
+from subgoal.worlds.point_maze import GIANT, NATIVE, PREFIX, is_point_maze, point_maze_layout, step_limit
 
 NAMESPACE = "subgoal"
 ORIGINAL_PREFIX = "Simple-MiniGrid-"
@@ -115,7 +116,8 @@ def world_name(name: str) -> str:
     """The short name for a short name, a ``subgoal/`` id or an original id (a continuous
     world's name, ``PointMaze_...``, stands as it is)."""
     if is_point_maze(name):
-        check_continuous(name)
+        if name not in NATIVE:
+            _point_maze_layout(name)  # a grid world's name or map file behind the prefix, or one line
         return name
     short = name
     if short.startswith(f"{NAMESPACE}/"):
@@ -148,8 +150,28 @@ def resolve_layout(name: str) -> Layout:
     if is_map_path(name):
         return Layout.from_file(name)
     if is_point_maze(name):
-        return point_maze_layout(name)
+        return _point_maze_layout(name)
     return _layout(split_slip(world_name(name))[0])
+
+
+def _point_maze_layout(name: str) -> Layout:
+    if name in NATIVE:
+        return point_maze_layout(name)
+    try:
+        grid = resolve_layout(name[len(PREFIX) :])
+    except ValueError as exc:
+        raise UsageError(f"unknown continuous world {name!r}: {exc}") from None
+    return point_maze_layout(name, grid)
+
+
+def continuous_worlds() -> list[tuple[str, int, int, str]]:
+    """The listed continuous worlds: name, free cells, step limit, note (needs the extra)."""
+    rows = []
+    for name in (*NATIVE, GIANT):
+        layout = resolve_layout(name)
+        note = "Gymnasium-Robotics" if name in NATIVE else "ours: a braid maze as large as the giant mazes"
+        rows.append((name, int((~layout.walls).sum()), step_limit(layout), note))
+    return rows
 
 
 def register_world(name: str) -> str:

@@ -118,10 +118,10 @@ def make_world(cfg: TrainConfig, layout: Layout | None = None):
     """The world a run's configuration names (a map file: as it is on disk now, unless ``layout``
     is given), and what measures its episodes against: the grid's exact oracle, or a continuous
     world's lower bound on steps."""
-    if is_point_maze(cfg.env):
-        world = PointMazeWorld(cfg.env, cfg.protocol.max_episode_steps)
-        return world, StepBound(world)
     layout = layout or run_layout(cfg)
+    if is_point_maze(cfg.env):
+        world = PointMazeWorld(cfg.env, layout, cfg.protocol.max_episode_steps)
+        return world, StepBound(world)
     check_run_fits(layout, cfg.algo)
     world = World(layout, cfg.agent.goal_mode, cfg.protocol.max_episode_steps, world_slip(cfg.env))
     return world, Oracle(world)
