@@ -259,7 +259,7 @@ def test_eval_with_test_time_options_leaves_the_run_alone(tmp_path, capsys):
         assert err.startswith("subgoal") and "\n" not in err
     flat = train(tmp_path, "flat", episodes=25)
     assert main(["eval", str(flat), "--set", "agent.shortcut=test"]) == 2  # a flat DDQN has no goal stack
-    assert "test-time options of ddqn-her: none" in capsys.readouterr().err
+    assert "test-time options of ddqn-her change a trained agent: none" in capsys.readouterr().err
 
 
 def test_ddqn_her_learns_empty_5x5(tmp_path):

@@ -166,4 +166,4 @@ def test_options_are_chosen_on_validation_draws_and_only_the_choice_meets_the_te
     assert "(chosen)" in capsys.readouterr().out
     assert main(["choose", str(run), "--try", "agent.q.lr=0.1"]) == 2
     err = capsys.readouterr().err.strip()
-    assert "not a test-time option of sorb" in err and "\n" not in err
+    assert "only the test-time options of sorb" in err and "\n" not in err

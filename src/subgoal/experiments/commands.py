@@ -100,9 +100,8 @@ def print_result(result: dict) -> None:
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from subgoal.algorithms.options import test_time_options
     from subgoal.errors import UsageError
-    from subgoal.experiments.config import apply, parse_set
+    from subgoal.experiments.config import parse_set
     from subgoal.experiments.files import atomic_write_json
     from subgoal.experiments.runs.trainer import Trainer
 
@@ -110,21 +109,12 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     if args.episodes <= 0:
         raise UsageError(f"--episodes must be positive, got {args.episodes}")
     trainer = Trainer.load(args.run, quiet=True)
-    agent = options.get("agent", {})
-    allowed = test_time_options(trainer.cfg.agent)
-    if set(options) - {"agent"} or not isinstance(agent, dict) or set(agent) - set(allowed):
-        names = ", ".join(f"agent.{k}" for k in allowed) or "none"
-        raise UsageError(f"eval --set takes only the test-time options of {trainer.cfg.algo}: {names}")
+    trainer.set_test_options(options)
     if trainer.episode == 0:
         print(f"subgoal eval: error: {args.run} has no checkpoint yet", file=sys.stderr)
         return 2
-    apply(trainer.cfg, options)
-    try:
-        trainer.cfg.validate()
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
     result = trainer.final_test(episodes=args.episodes, seed=args.seed, write=False, stream=args.stream)
-    result["test_options"] = agent
+    result["test_options"] = options.get("agent", {})
     if args.out:
         atomic_write_json(args.out, result)
     if args.json:

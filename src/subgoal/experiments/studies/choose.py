@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from subgoal.errors import UsageError
-from subgoal.experiments.config import apply, dotted_to_nested, safe_yaml
+from subgoal.experiments.config import dotted_to_nested, safe_yaml
 
 
 def parse_candidates(items: list[str]) -> list[dict[str, Any]]:
@@ -31,21 +31,6 @@ def parse_candidates(items: list[str]) -> list[dict[str, Any]]:
     return [dict(combo) for combo in itertools.product(*axes)]
 
 
-def _set_options(trainer, options: dict[str, Any]) -> None:
-    from subgoal.algorithms.options import test_time_options
-
-    allowed = set(test_time_options(trainer.cfg.agent))
-    for key in options:
-        if not key.startswith("agent.") or key.removeprefix("agent.") not in allowed:
-            names = ", ".join(f"agent.{k}" for k in sorted(allowed)) or "none"
-            raise UsageError(f"{key} is not a test-time option of {trainer.cfg.algo} (those are: {names})")
-    apply(trainer.cfg, dotted_to_nested(options))
-    try:
-        trainer.cfg.validate()
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
-
-
 def choose(runs: list[Path], candidates: list[dict[str, Any]], episodes: int) -> dict:
     """The choice among ``candidates`` on validation draws, and its test on the test draws."""
     from subgoal.experiments.runs.trainer import Trainer
@@ -57,7 +42,7 @@ def choose(runs: list[Path], candidates: list[dict[str, Any]], episodes: int) ->
     for options in candidates:
         tests = []
         for trainer in trainers:
-            _set_options(trainer, options)
+            trainer.set_test_options(dotted_to_nested(options))
             tests.append(trainer.final_test(episodes=episodes, write=False, stream="validation"))
         scored.append(
             {
@@ -73,7 +58,7 @@ def choose(runs: list[Path], candidates: list[dict[str, Any]], episodes: int) ->
     chosen = scored[best]["options"]
     tested = []
     for run, trainer in zip(runs, trainers):
-        _set_options(trainer, chosen)
+        trainer.set_test_options(dotted_to_nested(chosen))
         tested.append({"run": str(run), **trainer.final_test(write=False, stream="test")})
     return {
         "chosen_on": "validation",
