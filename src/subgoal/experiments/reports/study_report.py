@@ -207,6 +207,13 @@ def _condition_table(study_dir: Path, study: Study, by_condition, runs, adopted,
         "| wall s / 1000 ep | peak RSS MB |" + (" final vicinity |" if vicinity else "") + " thesis |",
         "|---" * (16 if vicinity else 15) + "|",
     ]
+    if any(t.env.startswith("PointMaze_") for rows in by_condition.values() for t, _ in rows):
+        lines[:0] = [
+            "On a continuous world (PointMaze) no optimum is known: its steps / optimal and optimal "
+            "columns are the steps over, and the mean of, a lower bound on any episode's steps "
+            "(docs/continuous.md).",
+            "",
+        ]
     for condition in sorted(by_condition):
         rows = by_condition[condition]
         rs = [r for _, r in rows]
