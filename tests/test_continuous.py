@@ -8,6 +8,7 @@ import csv
 
 import numpy as np
 import pytest
+import yaml
 from helpers import outcome
 
 import subgoal
@@ -186,3 +187,20 @@ def test_a_world_of_the_other_kind_or_an_unknown_one_is_refused_in_one_line(tmp_
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and "\n" not in err and not (tmp_path / "r").exists()
+
+
+def test_a_study_runs_a_continuous_world_and_its_report_calls_the_optimum_a_bound(tmp_path, two_cells):
+    spec = {
+        "name": "tiny-continuous",
+        "algos": ["sac-her"],
+        "envs": [two_cells],
+        "seeds": 1,
+        "episodes": 20,
+        "set": {k: int(v) for k, v in (s.split("=") for s in SMALL) if k.startswith("protocol.")},
+        "algo_set": {"sac-her": {"agent.sac.learning_starts": 100, "agent.sac.hidden": [32, 32]}},
+    }
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    assert main(["study", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "a lower bound on any episode's steps" in report
