@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import torch
 
 from subgoal.errors import UsageError
 from subgoal.hierarchy.low_run import LowRun
@@ -121,8 +122,6 @@ class ContinuousLowLearner:
     def expected_steps(self, poses, goals) -> np.ndarray:
         """The critics' value of the greedy action from a cell's centre at rest toward a goal cell's
         centre, read as steps as the grid's low level reads its own (-1 a step, discount gamma)."""
-        import torch
-
         cells = self.world.cells
         start = cells.centre(np.asarray(poses, dtype=np.int64) // N_DIRS)
         target = cells.centre(self.grid.goal_cell(np.asarray(goals, dtype=np.int64)))
