@@ -55,3 +55,17 @@ def test_a_sized_run_says_once_which_keys_the_rule_set(tmp_path, capsys):
     small = ["train", "--algo", "rcvl", "--env", "FourRooms-15x15", "--episodes", "1", "--quiet", *argv[8:]]
     assert main([*small, "--out", str(tmp_path / "b")]) == 0
     assert "size rule" not in capsys.readouterr().err
+
+
+def test_listings_leave_out_the_low_level_of_the_other_kind_of_world(capsys):
+    for env, idle, active in (
+        ("FourRooms-15x15", "low_continuous", "low"),
+        ("PointMaze_Medium-v3", "low", "low_continuous"),
+    ):
+        assert main(["train", "--algo", "rcvl", "--env", env, "--print-config"]) == 0
+        agent = yaml.safe_load(capsys.readouterr().out)["agent"]
+        assert idle not in agent and active in agent
+        keys = {i.key for i in key_infos(resolve_config("rcvl", env=env))}
+        assert not any(k.startswith(f"agent.{idle}.") for k in keys) and any(
+            k.startswith(f"agent.{active}.") for k in keys
+        )

@@ -90,15 +90,27 @@ class KeyInfo:
     experimental: bool
 
 
+def idle_sections(cfg: TrainConfig) -> set[str]:
+    """The agent's sections that do nothing in the run's kind of world: a hierarchy's continuous low
+    level on a grid world, its grid DDQN on a continuous one. Listings leave them out."""
+    agent = cfg.agent
+    if not (hasattr(agent, "low") and hasattr(agent, "low_continuous")):
+        return set()
+    return {"agent.low"} if cfg.env.startswith("PointMaze_") else {"agent.low_continuous"}
+
+
 def key_infos(cfg: TrainConfig) -> list[KeyInfo]:
     """Every key of a resolved configuration, in the order of ``--print-config``."""
     infos: list[KeyInfo] = []
+    idle = idle_sections(cfg)
 
     def walk(obj: Any, prefix: str) -> None:
         docs = field_docs(type(obj))
         for f in dataclasses.fields(obj):
             value = getattr(obj, f.name)
             key = f"{prefix}{f.name}"
+            if key in idle:
+                continue
             if dataclasses.is_dataclass(value):
                 walk(value, f"{key}.")
                 continue
@@ -139,12 +151,17 @@ def explain(cfg: TrainConfig, sized: dict[str, Any]) -> str:
 
 
 def printable(cfg: TrainConfig) -> dict:
-    """The configuration as ``--print-config`` shows it: experimental keys left out at their defaults."""
+    """The configuration as ``--print-config`` shows it: experimental keys left out at their defaults,
+    and the sections that do nothing in the run's kind of world (``idle_sections``)."""
     data = to_dict(cfg)
+    for section in idle_sections(cfg):
+        del data["agent"][section.removeprefix("agent.")]
 
     def prune(obj: Any, node: dict) -> None:
         for f in dataclasses.fields(obj):
             value = getattr(obj, f.name)
+            if f.name not in node:  # an idle section, already left out
+                continue
             if dataclasses.is_dataclass(value):
                 prune(value, node[f.name])
             elif f.metadata.get("experimental") and value == f.default:
