@@ -149,6 +149,9 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
   echo "world; the table holds the trials archived so far, and \`subgoal study peers --status\` lists the rest."
   echo "Every row ran with its algorithm's defaults (sized to the world where the size rule applies); a row"
   echo "with an option chosen by \`subgoal choose\` names it and its record is archived beside the trials."
+  echo "The rcvl, lrgp and ddqn-her trials of the \`scale\` worlds are that study's runs of the same"
+  echo "configuration and seed, adopted (marked †: their wall-clock is the scale study's); the"
+  echo "archive's ANNOTATIONS.md says how each trial ran."
   echo
   study_section results/runs/studies/peers
 } > "$OUT/peers.md"

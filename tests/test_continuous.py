@@ -204,3 +204,9 @@ def test_a_study_runs_a_continuous_world_and_its_report_calls_the_optimum_a_boun
     assert main(["study", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
     report = (tmp_path / "out" / "report.md").read_text()
     assert "a lower bound on any episode's steps" in report
+
+
+def test_the_oracle_refuses_a_continuous_world_in_one_line(capsys):
+    assert main(["oracle", "PointMaze_Medium-v3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "continuous world: no exact oracle" in err and "\n" not in err

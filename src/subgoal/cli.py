@@ -43,6 +43,12 @@ def _list_continuous() -> None:
 def _cmd_oracle(args: argparse.Namespace) -> int:
     from subgoal.worlds import Oracle, World, check_oracle_fits, resolve_layout
 
+    from subgoal.worlds.point_maze import is_point_maze
+
+    if is_point_maze(args.env):
+        raise UsageError(
+            f"{args.env} is a continuous world: no exact oracle, a lower bound on steps (docs/continuous.md)"
+        )
     layout = resolve_layout(args.env)
     check_oracle_fits(layout)
     summary = Oracle(World(layout)).summary()
