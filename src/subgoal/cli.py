@@ -42,7 +42,6 @@ def _list_continuous() -> None:
 
 def _cmd_oracle(args: argparse.Namespace) -> int:
     from subgoal.worlds import Oracle, World, check_oracle_fits, resolve_layout
-
     from subgoal.worlds.point_maze import is_point_maze
 
     if is_point_maze(args.env):
