@@ -135,7 +135,7 @@ def explain(cfg: TrainConfig, sized: dict[str, Any]) -> str:
     infos = key_infos(cfg)
     width = max(len(f"{i.key} = {i.value}") for i in infos)
     lines = [f"{cfg.algo} on {cfg.env}: every key, its value, meaning and source ([test-time]: changes only how a "]
-    lines[0] += "trained agent acts; [sized]: set by the world's size)"
+    lines[0] += "trained agent acts; [sized]: set by the world, its size or its kind)"
     for heading, group in (("", [i for i in infos if not i.experimental]), ("experimental", [])):
         if heading:
             group = [i for i in infos if i.experimental]
