@@ -14,6 +14,7 @@ import re
 from typing import Any
 
 from subgoal.experiments.config import TrainConfig, to_dict
+from subgoal.worlds.point_maze import is_point_maze
 
 _SECTION = re.compile(r"^\s*(Args|Attributes):\s*$")
 _ENTRY = re.compile(r"^(\s*)(\w+(?:, \w+)*)(?: \([^)]*\))?:\s*(.*)$")
@@ -96,7 +97,7 @@ def idle_sections(cfg: TrainConfig) -> set[str]:
     agent = cfg.agent
     if not (hasattr(agent, "low") and hasattr(agent, "low_continuous")):
         return set()
-    return {"agent.low"} if cfg.env.startswith("PointMaze_") else {"agent.low_continuous"}
+    return {"agent.low"} if is_point_maze(cfg.env) else {"agent.low_continuous"}
 
 
 def key_infos(cfg: TrainConfig) -> list[KeyInfo]:

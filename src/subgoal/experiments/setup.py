@@ -32,9 +32,9 @@ def machine_defaults(cfg: TrainConfig, hierarchical: bool) -> dict[str, Any]:
     """The defaults of a run that has the machine to itself: a hierarchy on the CPU with a second
     core runs its low level's gradient steps there (``protocol.update_process``; the same run,
     about 1.5x sooner: README, performance)."""
-    low = getattr(cfg.agent, "low", None)
     if is_point_maze(cfg.env):  # the continuous low level learns in the agent's process
         return {}
+    low = getattr(cfg.agent, "low", None)
     if hierarchical and usable_cores() >= 2 and low is not None and low.device == "cpu":
         return {"protocol.update_process": True}
     return {}

@@ -19,6 +19,7 @@ from typing import Any
 
 from subgoal.algorithms.base import Algorithm
 from subgoal.worlds import Layout
+from subgoal.worlds.point_maze import is_point_maze
 
 REFERENCE_DIAMETER = 28  # FourRooms-15x15, the world of Tables A.1-A.4
 REFERENCE_STEP_LIMIT = 120  # FourRooms-15x15's 4 * (15 + 15)
@@ -51,7 +52,7 @@ def describe_sizing(layout: Layout, cfg, sized: dict[str, Any]) -> str | None:
     if not kept:
         return None
     keys = ", ".join(f"{key}={value}" for key, value in kept.items())
-    if getattr(layout, "name", "").startswith("PointMaze_"):
+    if is_point_maze(layout.name):
         return (
             f"{layout.name} is a continuous world, so the algorithm's own defaults there set {keys} (`--set` overrides)"
         )

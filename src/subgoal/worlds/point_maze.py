@@ -5,8 +5,8 @@ its map, its success rule (``compute_reward``: within 0.45 of the goal) — and 
 harness needs: start and goal draws on random streams of our own, many episodes stepped side by
 side on one model (``PointMassBatch``), the cells of ``worlds/cells.py`` and a lower bound on any
 episode's steps. The environment itself is not changed: ``PointMassBatch`` steps each copy exactly
-as ``PointEnv.step`` does (tested equal, step by step, to ``env.step``), without the per-step
-wrapper overhead (about 150 µs a step through Gymnasium, 10 µs here on one AMD EPYC core).
+as ``PointEnv.step`` does (tested equal, step by step, to ``env.step``), without Gymnasium's
+per-step wrapper overhead (``benchmarks/point_maze_speed.py`` times both).
 
 Worlds: Gymnasium-Robotics' ``PointMaze_UMaze-v3``, ``PointMaze_Medium-v3`` and
 ``PointMaze_Large-v3`` with their registered step limits, and ``PointMaze_NAME`` for any grid
@@ -19,7 +19,6 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -55,11 +54,9 @@ def _gym():
     return gym
 
 
-def walled(walls: np.ndarray) -> list[list[int]]:
-    """A grid world's walls as a PointMaze map, walled round (1 a wall)."""
-    maze_map = np.ones((walls.shape[0] + 2, walls.shape[1] + 2), dtype=int)
-    maze_map[1:-1, 1:-1] = walls
-    return maze_map.tolist()
+def walled(walls: np.ndarray) -> np.ndarray:
+    """A grid world's walls with a wall all round: the map of its PointMaze (True a wall)."""
+    return np.pad(np.asarray(walls, dtype=bool), 1, constant_values=True)
 
 
 def _native_map(name: str) -> list[list[int]]:
@@ -80,7 +77,7 @@ def point_maze_layout(name: str, grid: Layout | None = None) -> Layout:
         return Layout(name, np.array(_native_map(name)) == 1)
     if grid is None:
         raise UsageError(f"{name} is a grid world's map as a PointMaze: give that world's layout")
-    return Layout(name, np.array(walled(grid.walls)) == 1)
+    return Layout(name, walled(grid.walls))
 
 
 def step_limit(layout: Layout) -> int:
@@ -100,14 +97,6 @@ def make_point_maze_env(layout: Layout):
 
 def _step_limit(cells: CellMap) -> int:
     return int(math.ceil(STEPS_PER_CELL * max(cells.diameter(), 1) / 100) * 100)
-
-
-@dataclass(frozen=True)
-class Tasks:
-    """Start and goal positions of episodes, (n, 2) each."""
-
-    starts: np.ndarray
-    goals: np.ndarray
 
 
 class PointMassBatch:
@@ -176,7 +165,6 @@ class PointMazeWorld:
 
     continuous = True
     slip = 0.0
-    goal_mode = "position"
 
     def __init__(self, name: str, layout: Layout | None = None, max_steps: int | None = None):
         self.name = name
@@ -197,9 +185,6 @@ class PointMazeWorld:
         horizon = int(np.ceil(farthest / self.max_axis_step + (MAX_SPEED + gain) / max(gain, 1e-9))) + 1
         speeds = np.minimum(gain * np.arange(1, horizon + 1), MAX_SPEED + gain)
         self._reach = np.cumsum(speeds * self.dt)  # the farthest a coordinate gets in 1, 2, ... steps
-
-    def default_step_limit(self) -> int:
-        return self.max_steps
 
     # --- the harness's protocol ------------------------------------------------------
     def slips_from(self, rng: np.random.Generator):

@@ -24,6 +24,7 @@ from subgoal.experiments.reports.tables import sample_efficiency
 from subgoal.experiments.studies.claims import LEVEL, METRICS, VERDICTS
 from subgoal.experiments.studies.executors import agent_differences, trial_dir
 from subgoal.experiments.studies.spec import Study, parse_study
+from subgoal.worlds.point_maze import is_point_maze
 
 BOOTSTRAP_REPS = 2000
 BOOTSTRAP_SEED = 0
@@ -207,7 +208,7 @@ def _condition_table(study_dir: Path, study: Study, by_condition, runs, adopted,
         "| wall s / 1000 ep | peak RSS MB |" + (" final vicinity |" if vicinity else "") + " thesis |",
         "|---" * (16 if vicinity else 15) + "|",
     ]
-    if any(t.env.startswith("PointMaze_") for rows in by_condition.values() for t, _ in rows):
+    if any(is_point_maze(t.env) for rows in by_condition.values() for t, _ in rows):
         lines[:0] = [
             "On a continuous world (PointMaze) no optimum is known: its steps / optimal and optimal "
             "columns are the steps over, and the mean of, a lower bound on any episode's steps "
