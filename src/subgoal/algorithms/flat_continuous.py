@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from subgoal.algorithms.base import SUCCESS, TIMEOUT, Algorithm, EpisodeStats, TestResults, Trace
-from subgoal.learners.continuous_sac import ContinuousSACConfig, GoalSAC
-from subgoal.learners.her import HERConfig, future_indices
+from subgoal.learners.continuous_sac import ContinuousSACConfig, GoalSAC, store_with_hindsight
+from subgoal.learners.her import HERConfig
 
 TEST_BATCH = 250  # episodes stepped side by side in a test
 
@@ -81,21 +81,7 @@ class FlatSACHER(Algorithm):
         T = len(actions)
         self.env_steps += T
         goals = np.repeat(goal[None], T, axis=0)
-        achieved = obs[1:, :2]
-        done = world.reached(achieved, goals)
-        self.sac.store(world.features(obs[:-1], goals), actions, done - 1.0, world.features(obs[1:], goals), done)
-        picked = future_indices(T, self.cfg.her, self.rngs["explore"])
-        if picked is not None:
-            index, future = picked
-            new_goals = achieved[future]
-            reached = world.reached(achieved[index], new_goals)
-            self.sac.store(
-                world.features(obs[index], new_goals),
-                actions[index],
-                reached - 1.0,
-                world.features(obs[index + 1], new_goals),
-                reached,
-            )
+        store_with_hindsight(self.sac, world, obs[:-1], obs[1:], actions, goals, self.cfg.her, self.rngs["explore"])
         stats = None
         if self.env_steps >= self.cfg.sac.learning_starts:
             stats = self.sac.update(int(round(T * self.cfg.sac.updates_per_step)))

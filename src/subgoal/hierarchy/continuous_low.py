@@ -25,8 +25,8 @@ import torch
 
 from subgoal.errors import UsageError
 from subgoal.hierarchy.low_run import LowRun
-from subgoal.learners.continuous_sac import ContinuousSACConfig, GoalSAC
-from subgoal.learners.her import HERConfig, future_indices
+from subgoal.learners.continuous_sac import ContinuousSACConfig, GoalSAC, store_with_hindsight
+from subgoal.learners.her import HERConfig
 from subgoal.worlds.core import N_DIRS, World
 
 
@@ -83,21 +83,11 @@ class ContinuousLowLearner:
         toward positions reached later in the episode."""
         if not runs:
             return
-        world = self.world
         obs = np.concatenate([r.obs[:-1] for r in runs])
         nexts = np.concatenate([r.obs[1:] for r in runs])
         actions = np.concatenate([r.actions for r in runs]).astype(np.float32)
         targets = np.concatenate([np.repeat(r.target[None], len(r.actions), axis=0) for r in runs])
-        done = world.reached(nexts[:, :2], targets)
-        self.sac.store(world.features(obs, targets), actions, done - 1.0, world.features(nexts, targets), done)
-        picked = future_indices(len(obs), self.her, self._her_rng)
-        if picked is not None:
-            index, future = picked
-            goals = nexts[future, :2]
-            hit = world.reached(nexts[index, :2], goals)
-            self.sac.store(
-                world.features(obs[index], goals), actions[index], hit - 1.0, world.features(nexts[index], goals), hit
-            )
+        store_with_hindsight(self.sac, self.world, obs, nexts, actions, targets, self.her, self._her_rng)
         self.env_steps += len(obs)
         self._pending += len(obs)
 

@@ -22,6 +22,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from subgoal.learners.her import HERConfig, future_indices
 from subgoal.learners.networks import check_widths_fit, mlp, numpy_forward
 from subgoal.learners.replay import ReplayBuffer
 
@@ -221,3 +222,37 @@ class GoalSAC:
         self.buffer.load_state_dict(state["buffer"])
         self.gradient_steps = int(state["gradient_steps"])
         self._actor_layers = None
+
+
+def store_with_hindsight(
+    sac: GoalSAC,
+    world,
+    obs: np.ndarray,
+    nexts: np.ndarray,
+    actions: np.ndarray,
+    targets: np.ndarray,
+    her: HERConfig,
+    rng: np.random.Generator,
+) -> None:
+    """An episode's transitions into ``sac``'s replay: each toward its own target, rewarded by the
+    world's success rule (0 on arrival, else -1; arrival terminal), and 'future' copies toward
+    positions reached later in the episode.
+
+    Args:
+        sac: The learner whose replay takes them.
+        world: A continuous world (``features``, ``reached``).
+        obs, nexts: (T, 4) observations before and after each transition.
+        actions: (T, 2) actions.
+        targets: (T, 2) the position each transition aimed at.
+        her: The hindsight relabelling.
+        rng: The stream of the hindsight goals.
+    """
+    done = world.reached(nexts[:, :2], targets)
+    sac.store(world.features(obs, targets), actions, done - 1.0, world.features(nexts, targets), done)
+    picked = future_indices(len(obs), her, rng)
+    if picked is None:
+        return
+    index, future = picked
+    goals = nexts[future, :2]
+    hit = world.reached(nexts[index, :2], goals)
+    sac.store(world.features(obs[index], goals), actions[index], hit - 1.0, world.features(nexts[index], goals), hit)
