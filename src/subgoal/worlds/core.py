@@ -112,6 +112,16 @@ class World:
 
     # --- goals -------------------------------------------------------------
     @property
+    def n_tasks(self) -> int:
+        """How many (start pose, goal) tasks the reset distribution has: every pose, every goal off
+        its cell."""
+        return self.n_poses * (self.n_cells - 1) * (self.n_goals // self.n_cells)
+
+    def task_keys(self, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """One key per (start pose, goal id) task, for keeping validation draws off the test's."""
+        return np.asarray(starts, dtype=np.int64) * self.n_goals + np.asarray(goals, dtype=np.int64)
+
+    @property
     def n_goals(self) -> int:
         return self.n_poses if self.goal_mode == "pose" else self.n_cells
 

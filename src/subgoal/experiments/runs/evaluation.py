@@ -51,33 +51,21 @@ def validation_draws(
     """``n`` draws of the reset distribution on the validation stream of ``seed``, leaving out every
     pair of that seed's ``test_episodes`` test draws; and the stream as it stands after them."""
     test_starts, test_goals, _ = final_test_draws(world, seed, test_episodes)
-    if getattr(world, "continuous", False):
-        return _continuous_validation_draws(world, seed, n, world.task_keys(test_starts, test_goals))
-    taken = np.unique(test_starts * world.n_goals + test_goals)
-    if world.n_poses * (world.n_cells - 1) * (world.n_goals // world.n_cells) <= len(taken):
+    taken = np.unique(world.task_keys(test_starts, test_goals))
+    # a grid world's tasks can all be drawn; a continuous world's cannot
+    if not getattr(world, "continuous", False) and world.n_tasks <= len(taken):
         raise UsageError(
             f"the test's {test_episodes:,} draws hold every task of {world.layout.name}: none is left to validate on"
         )
     rng = np.random.default_rng([seed, VALIDATION_STREAM])
-    starts, goals = np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-    while len(starts) < n:
+    kept, count = [], 0
+    while count < n:
         s, g = world.sample_start_goal(rng, n)
-        fresh = ~np.isin(s * world.n_goals + g, taken)
-        starts, goals = np.concatenate([starts, s[fresh]]), np.concatenate([goals, g[fresh]])
+        fresh = ~np.isin(world.task_keys(s, g), taken)
+        kept.append((s[fresh], g[fresh]))
+        count += int(fresh.sum())
+    starts, goals = (np.concatenate(parts) for parts in zip(*kept))
     return starts[:n], goals[:n], rng
-
-
-def _continuous_validation_draws(world, seed: int, n: int, taken: np.ndarray):
-    """A continuous world's validation draws: a test's task drawn again (it never is, in
-    practice) is left out all the same."""
-    rng = np.random.default_rng([seed, VALIDATION_STREAM])
-    starts, goals = world.sample_start_goal(rng, n)
-    fresh = ~np.isin(world.task_keys(starts, goals), taken)
-    while not fresh.all():
-        s, g = world.sample_start_goal(rng, int((~fresh).sum()))
-        starts[~fresh], goals[~fresh] = s, g
-        fresh = ~np.isin(world.task_keys(starts, goals), taken)
-    return starts, goals, rng
 
 
 def evaluate(algo: Algorithm, world: World, oracle: Oracle, rng: np.random.Generator, n: int) -> dict[str, float]:
