@@ -411,3 +411,24 @@ def test_a_report_of_a_graph_planner_gives_its_graph_and_planning_time(tmp_path,
     planner = report.split("The graph planners' final tests")[1].split("\n\n")[1].splitlines()
     assert planner[0].startswith("| condition | graph nodes | graph edges | planning s / episode")
     assert [row.split(" | ")[0] for row in planner[2:]] == ["| sorb-Empty-5x5"]  # the flat baseline has no graph
+
+
+def test_learning_curves_one_panel_a_world_beyond_two_worlds(tmp_path):
+    """Up to two worlds every curve has its panels; more worlds get one success panel each, in rows of
+    four, so a many-world study's figure stays legible."""
+    from matplotlib.image import imread
+
+    from subgoal.experiments.reports.plots import COMPACT_COLUMNS, DETAILED_WORLDS, panel_figure
+
+    episodes = np.arange(1, 6) * 100.0
+    run = {"episode": episodes, "env_steps": episodes * 20, "success_rate": episodes / 500, "low_success": episodes / 600}
+
+    def size(n_worlds: int) -> tuple[int, int]:
+        groups = {f"World{w}-9x9": {f"a-World{w}-9x9": [run, run]} for w in range(n_worlds)}
+        height, width, _ = imread(panel_figure(groups, tmp_path / f"{n_worlds}.png")).shape
+        return height, width
+
+    one_row, panel_width = size(1)[0] / 2, size(1)[1] / 2  # two x axes, two curves
+    assert size(DETAILED_WORLDS) == (4 * one_row, 2 * panel_width)
+    assert size(DETAILED_WORLDS + 1) == (one_row, (DETAILED_WORLDS + 1) * panel_width)
+    assert size(COMPACT_COLUMNS + 1) == (2 * one_row, COMPACT_COLUMNS * panel_width)

@@ -102,16 +102,29 @@ PANEL_CURVES = (
 )
 
 
+DETAILED_WORLDS = 2  # a study with more worlds gets one panel a world: success against interaction
+COMPACT_COLUMNS = 4
+
+
 def panel_figure(groups: dict[str, dict[str, list[dict]]], out: Path) -> Path:
-    """``groups[world][condition]`` = the runs' metrics: one row of panels per world and x axis
-    (training episodes, environment steps), one panel per curve any run records."""
+    """``groups[world][condition]`` = the runs' metrics. Up to ``DETAILED_WORLDS`` worlds: one row
+    of panels per world and x axis (training episodes, environment steps), one panel per curve any
+    run records; more worlds: one panel a world, evaluation success against environment steps, so
+    the figure stays readable (and small) however many worlds a study spans."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     runs = [m for by_condition in groups.values() for members in by_condition.values() for m in members]
-    shown = [(k, label) for k, label in PANEL_CURVES if any(np.isfinite(m.get(k, [np.nan])).any() for m in runs)]
+    worlds = sorted(groups)
+    if len(worlds) <= DETAILED_WORLDS:
+        shown = [(k, label) for k, label in PANEL_CURVES if any(np.isfinite(m.get(k, [np.nan])).any() for m in runs)]
+        panels = [(env, x, y) for env in worlds for x in X_AXES[:2] for y in shown]
+        columns = len(shown)
+    else:
+        panels = [(env, X_AXES[1], PANEL_CURVES[0]) for env in worlds]
+        columns = min(COMPACT_COLUMNS, len(worlds))
     rng = np.random.default_rng(0)
 
     # One colour a condition without its world, so an algorithm keeps its colour in every panel.
@@ -121,25 +134,27 @@ def panel_figure(groups: dict[str, dict[str, list[dict]]], out: Path) -> Path:
     hues = sorted({hue(env, c) for env, by_condition in groups.items() for c in by_condition})
     palette = plt.get_cmap("tab10" if len(hues) <= 10 else "tab20")
     colour_of = {h: palette(i % palette.N) for i, h in enumerate(hues)}
-    rows = [(env, x) for env in sorted(groups) for x in X_AXES[:2]]
-    fig, axes = plt.subplots(len(rows), len(shown), figsize=(4.6 * len(shown), 3.4 * len(rows)), squeeze=False)
-    for axes_row, (env, (x_key, x_label)) in zip(axes, rows):
-        for ax, (y_key, y_label) in zip(axes_row, shown):
-            for condition, members in sorted(groups[env].items()):
-                curves = [m for m in members if np.isfinite(m.get(y_key, [np.nan])).any()]
-                if not curves:
-                    continue
-                grid = np.linspace(max(c[x_key][0] for c in curves), min(c[x_key][-1] for c in curves), 200)
-                mean, lo, hi = bootstrap_band(np.stack([np.interp(grid, c[x_key], c[y_key]) for c in curves]), rng)
-                colour = colour_of[hue(env, condition)]
-                ax.plot(grid, mean, color=colour, label=f"{condition} (n={len(curves)})")
-                ax.fill_between(grid, lo, hi, color=colour, alpha=0.2, linewidth=0)
-            ax.set_title(Path(env).stem, fontsize=9)
-            ax.set_xlabel(x_label)
-            ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
-            ax.set_ylabel(y_label)
-            ax.grid(alpha=0.3)
-        axes_row[0].legend(fontsize=6, loc="lower right")
+    n_rows = -(-len(panels) // columns)
+    fig, axes = plt.subplots(n_rows, columns, figsize=(4.6 * columns, 3.4 * n_rows), squeeze=False)
+    for ax, (env, (x_key, x_label), (y_key, y_label)) in zip(axes.flat, panels):
+        for condition, members in sorted(groups[env].items()):
+            curves = [m for m in members if np.isfinite(m.get(y_key, [np.nan])).any()]
+            if not curves:
+                continue
+            grid = np.linspace(max(c[x_key][0] for c in curves), min(c[x_key][-1] for c in curves), 200)
+            mean, lo, hi = bootstrap_band(np.stack([np.interp(grid, c[x_key], c[y_key]) for c in curves]), rng)
+            colour = colour_of[hue(env, condition)]
+            ax.plot(grid, mean, color=colour, label=f"{hue(env, condition)} (n={len(curves)})")
+            ax.fill_between(grid, lo, hi, color=colour, alpha=0.2, linewidth=0)
+        ax.set_title(Path(env).stem, fontsize=9)
+        ax.set_xlabel(x_label)
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
+        ax.set_ylabel(y_label)
+        ax.grid(alpha=0.3)
+        if y_key == PANEL_CURVES[0][0]:
+            ax.legend(fontsize=6, loc="lower right")
+    for ax in axes.flat[len(panels) :]:
+        ax.set_visible(False)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=90)
