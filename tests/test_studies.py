@@ -421,7 +421,12 @@ def test_learning_curves_one_panel_a_world_beyond_two_worlds(tmp_path):
     from subgoal.experiments.reports.plots import COMPACT_COLUMNS, DETAILED_WORLDS, panel_figure
 
     episodes = np.arange(1, 6) * 100.0
-    run = {"episode": episodes, "env_steps": episodes * 20, "success_rate": episodes / 500, "low_success": episodes / 600}
+    run = {
+        "episode": episodes,
+        "env_steps": episodes * 20,
+        "success_rate": episodes / 500,
+        "low_success": episodes / 600,
+    }
 
     def size(n_worlds: int) -> tuple[int, int]:
         groups = {f"World{w}-9x9": {f"a-World{w}-9x9": [run, run]} for w in range(n_worlds)}
