@@ -122,8 +122,10 @@ def test_validation_draws_never_share_a_task_with_the_test():
 
 
 def test_sac_her_learns_to_reach_the_neighbouring_cell(tmp_path, two_cells):
-    # measured: test success 0.92 after 60 episodes (seed 0, AMD EPYC); the first 20 reach none
-    result = Trainer.create(_config(two_cells, 60), tmp_path / "run", quiet=True).train()
+    # one gradient step a step (the default): at half of one, seeds 0-5 ended 0.22-1.0; at one, after
+    # 60 episodes, 0.94 / 0.99 / 1.0 / 1.0 / 0.77 / 1.0 (AMD EPYC); the first 20 episodes reach none
+    cfg = _config(two_cells, 60, "agent.sac.updates_per_step=1")
+    result = Trainer.create(cfg, tmp_path / "run", quiet=True).train()
     assert result["success_rate"] >= 0.7
     assert result["steps_over_optimal"] >= 1.0  # the bound is one
     rows = list(csv.DictReader((tmp_path / "run" / "metrics.csv").open()))

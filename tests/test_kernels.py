@@ -164,6 +164,60 @@ def test_sac_step_equals_the_autograd_sac_step(expectile, encoding, goal_mode):
     assert_close(grads(sac.actor), expected_actor)
 
 
+def _squashed_sample(actor, x: torch.Tensor, noise: torch.Tensor):
+    h = torch.relu(actor.trunk(x))
+    mu, log_std = actor.mu(h), actor.log_std(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
+    std = log_std.exp()
+    z = mu + std * noise
+    a = torch.tanh(z)
+    log_prob = (-0.5 * ((z - mu) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(1)
+    return a, log_prob - torch.log(1 - a.pow(2) + 1e-6).sum(1)
+
+
+def test_continuous_sac_step_equals_the_autograd_sac_step():
+    """Haarnoja et al.'s step through autograd, on a copy of the continuous learner: critics on the
+    soft target, their Adam step, then the actor (critics held) and the temperature."""
+    from subgoal.learners.continuous_sac import ContinuousSACConfig
+    from subgoal.learners.continuous_sac import GoalSAC as ContinuousSAC
+
+    n, n_in, n_act = 64, 6, 2
+    sac = ContinuousSAC(n_in, n_act, ContinuousSACConfig(hidden=(32, 32)), np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    batch = {
+        "x": rng.standard_normal((n, n_in)).astype(np.float32),
+        "action": rng.uniform(-1, 1, (n, n_act)).astype(np.float32),
+        "reward": -rng.integers(0, 2, n).astype(np.float32),
+        "next_x": rng.standard_normal((n, n_in)).astype(np.float32),
+        "done": rng.random(n) < 0.2,
+    }
+    ref = ContinuousSAC(n_in, n_act, sac.cfg, np.random.default_rng(0))
+    ref.load_state_dict(sac.state_dict())
+    torch.manual_seed(3)
+    noise_next, noise = torch.randn(n, n_act), torch.randn(n, n_act)  # the order the kernel step draws them
+    x, next_x = torch.from_numpy(batch["x"]), torch.from_numpy(batch["next_x"])
+    alpha = ref.log_alpha.exp().detach()
+    with torch.no_grad():
+        a_next, logp_next = _squashed_sample(ref.actor, next_x, noise_next)
+        q_next = ref.targets(torch.cat([next_x, a_next], 1)).min(dim=0).values.squeeze(-1)
+        not_done = 1.0 - torch.from_numpy(batch["done"].astype(np.float32))
+        target = torch.from_numpy(batch["reward"]) + ref.cfg.gamma * not_done * (q_next - alpha * logp_next)
+    q = ref.critics(torch.cat([x, torch.from_numpy(batch["action"])], 1)).squeeze(-1)
+    (nn.functional.mse_loss(q[0], target) + nn.functional.mse_loss(q[1], target)).backward()
+    ref.critic_opt.step()
+    expected_critics = grads(ref.critics)
+    ref.critics.requires_grad_(False)
+    a, logp = _squashed_sample(ref.actor, x, noise)
+    q_pi = ref.critics(torch.cat([x, a], 1)).min(dim=0).values.squeeze(-1)
+    (alpha * logp - q_pi).mean().backward()
+    (-(ref.log_alpha * (logp.detach() + ref.target_entropy)).mean()).backward()
+
+    torch.manual_seed(3)
+    sac._gradient_step(batch)
+    assert_close(grads(sac.critics), expected_critics)
+    assert_close(grads(sac.actor), grads(ref.actor))
+    torch.testing.assert_close(sac.log_alpha.grad, ref.log_alpha.grad, atol=ATOL, rtol=1e-4)
+
+
 def test_the_learners_run_on_the_device_they_are_given_and_refuse_one_the_machine_lacks():
     from subgoal.algorithms import build_algorithm
     from subgoal.errors import UsageError

@@ -21,7 +21,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 
 from subgoal.errors import UsageError
 from subgoal.hierarchy.low_run import LowRun
@@ -117,10 +116,7 @@ class ContinuousLowLearner:
         target = cells.centre(self.grid.goal_cell(np.asarray(goals, dtype=np.int64)))
         obs = np.concatenate([start, np.zeros_like(start)], axis=-1)
         x = self.world.features(obs, target)
-        action = self.sac.act(x)
-        with torch.no_grad():
-            xa = torch.from_numpy(np.concatenate([x, action.astype(np.float32)], axis=-1))
-            q = torch.min(self.sac.critics[0](xa), self.sac.critics[1](xa)).squeeze(-1).numpy()
+        q = self.sac.q_min(x, self.sac.act(x))
         cost, g = np.maximum(-q, 0.0), self.cfg.gamma
         if g >= 1.0:
             return 1.0 + cost

@@ -10,6 +10,11 @@ Inputs are the world's features of (observation, goal); rewards are 0 on reachin
 otherwise, a success terminal. Acting runs on numpy copies of the actor (one episode's step costs
 microseconds, not a torch call) with the caller's random stream; updates draw from the replay's
 stream and torch's own generator, both in the checkpoint.
+
+The networks are the high level's (``learners/sac.py``): an actor trunk with a mean and a log-std
+head, the twin critics one two-member ``EnsembleMLP``; every gradient step runs on the hand-written
+forward and backward passes of ``learners/kernels.py`` and Adam as AdamW's fused kernel with no
+weight decay (the same update), checked against autograd by ``tests/test_kernels.py``.
 """
 
 from __future__ import annotations
@@ -19,14 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-import torch.nn.functional as F
-from torch import nn
 
 from subgoal.learners.her import HERConfig, future_indices
-from subgoal.learners.networks import check_widths_fit, mlp, numpy_forward
+from subgoal.learners.kernels import MLPKernel, adamw_step
+from subgoal.learners.networks import EnsembleMLP, check_widths_fit, numpy_forward
 from subgoal.learners.replay import ReplayBuffer
-
-LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
+from subgoal.learners.sac import LOG_STD_MAX, LOG_STD_MIN, Actor, ActorKernel
 
 
 @dataclass
@@ -94,16 +97,23 @@ class GoalSAC:
     def __init__(self, n_in: int, n_actions: int, cfg: ContinuousSACConfig, replay_rng: np.random.Generator):
         self.cfg, self.n_in, self.n_actions = cfg, n_in, n_actions
         self.rng = replay_rng
-        self.actor = mlp(n_in, cfg.hidden, 2 * n_actions)
-        self.critics = nn.ModuleList([mlp(n_in + n_actions, cfg.hidden, 1) for _ in range(2)])
-        self.targets = nn.ModuleList([mlp(n_in + n_actions, cfg.hidden, 1) for _ in range(2)])
+        self.actor = Actor(n_in, cfg.hidden, n_actions)
+        self.critics = EnsembleMLP(2, n_in + n_actions, cfg.hidden, 1)  # Q1 and Q2
+        self.targets = EnsembleMLP(2, n_in + n_actions, cfg.hidden, 1)
         self.targets.load_state_dict(self.critics.state_dict())
         self.targets.requires_grad_(False)
         self.log_alpha = torch.tensor(math.log(cfg.init_alpha), requires_grad=True)
         self.target_entropy = -cfg.target_entropy_scale * n_actions
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr)
-        self.critic_opt = torch.optim.Adam(self.critics.parameters(), lr=cfg.lr)
-        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.lr)
+
+        def adam(params):
+            return torch.optim.AdamW(params, lr=cfg.lr, weight_decay=0.0, fused=True)
+
+        self.actor_opt = adam(self.actor.parameters())
+        self.critic_opt = adam(self.critics.parameters())
+        self.alpha_opt = adam([self.log_alpha])
+        self._actor_kernel = ActorKernel(self.actor)
+        self._critic_kernel, self._target_kernel = MLPKernel.of(self.critics), MLPKernel.of(self.targets)
+        self._critic_params, self._target_params = list(self.critics.parameters()), list(self.targets.parameters())
         self.buffer = ReplayBuffer(
             cfg.buffer_size,
             {
@@ -119,9 +129,17 @@ class GoalSAC:
 
     # --- acting ------------------------------------------------------------------------
     def _layers(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The actor as numpy layers: the trunk's, then both heads side by side as the last."""
         if self._actor_layers is None:
-            linear = [m for m in self.actor if isinstance(m, nn.Linear)]
-            self._actor_layers = [(m.weight.detach().numpy().T.copy(), m.bias.detach().numpy().copy()) for m in linear]
+            trunk = [m for m in self.actor.trunk.modules() if isinstance(m, torch.nn.Linear)]
+            heads = (self.actor.mu, self.actor.log_std)
+            self._actor_layers = [(m.weight.detach().numpy().T.copy(), m.bias.detach().numpy().copy()) for m in trunk]
+            self._actor_layers.append(
+                (
+                    np.concatenate([h.weight.detach().numpy().T for h in heads], axis=1),
+                    np.concatenate([h.bias.detach().numpy() for h in heads]),
+                )
+            )
         return self._actor_layers
 
     def act(self, x: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
@@ -133,68 +151,67 @@ class GoalSAC:
         std = np.exp(np.clip(log_std, LOG_STD_MIN, LOG_STD_MAX))
         return np.tanh(mean + std * rng.standard_normal(mean.shape).astype(np.float32))
 
+    @torch.no_grad()
+    def q_min(self, x: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """min(Q1, Q2) of a batch of inputs and actions."""
+        xa = torch.from_numpy(np.concatenate([x, action], axis=-1).astype(np.float32))
+        return self.critics(xa).min(dim=0).values.squeeze(-1).numpy()
+
     # --- learning ----------------------------------------------------------------------
     def store(self, x, action, reward, next_x, done) -> None:
         self.buffer.add(x=x, action=action, reward=reward, next_x=next_x, done=done)
 
-    def _sample_action(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        out = self.actor(x)
-        mean, log_std = out[:, : self.n_actions], out[:, self.n_actions :].clamp(LOG_STD_MIN, LOG_STD_MAX)
-        std = log_std.exp()
-        u = mean + std * torch.randn_like(mean)
-        action = torch.tanh(u)
-        # log-density of the squashed sample: the Gaussian's less the tanh's Jacobian (its stable form)
-        gaussian = (-0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
-        jacobian = (2 * (math.log(2) - u - F.softplus(-2 * u))).sum(-1)
-        return action, gaussian - jacobian
-
-    def _q(self, nets: nn.ModuleList, x: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        xa = torch.cat([x, action], dim=-1)
-        return torch.min(nets[0](xa), nets[1](xa)).squeeze(-1)
-
     def update(self, n: int) -> UpdateStats:
         """``n`` gradient steps (none while the replay is below a minibatch)."""
-        cfg, stats = self.cfg, UpdateStats()
-        if len(self.buffer) < cfg.batch_size or n <= 0:
+        stats = UpdateStats()
+        if len(self.buffer) < self.cfg.batch_size or n <= 0:
             return stats
         for _ in range(n):
-            batch = self.buffer.sample(self.rng, cfg.batch_size)
-            x, next_x = torch.from_numpy(batch["x"]), torch.from_numpy(batch["next_x"])
-            action = torch.from_numpy(batch["action"])
-            reward = torch.from_numpy(batch["reward"])
-            not_done = 1.0 - torch.from_numpy(batch["done"].astype(np.float32))
-            alpha = self.log_alpha.exp().detach()
-            with torch.no_grad():
-                next_action, next_logp = self._sample_action(next_x)
-                soft = self._q(self.targets, next_x, next_action) - alpha * next_logp
-                target = reward + cfg.gamma * not_done * soft
-            xa = torch.cat([x, action], dim=-1)
-            q1, q2 = self.critics[0](xa).squeeze(-1), self.critics[1](xa).squeeze(-1)
-            critic_loss = F.mse_loss(q1, target) + F.mse_loss(q2, target)
-            self.critic_opt.zero_grad(set_to_none=True)
-            critic_loss.backward()
-            self.critic_opt.step()
-
-            new_action, logp = self._sample_action(x)
-            self.critics.requires_grad_(False)
-            actor_loss = (alpha * logp - self._q(self.critics, x, new_action)).mean()
-            self.critics.requires_grad_(True)
-            self.actor_opt.zero_grad(set_to_none=True)
-            actor_loss.backward()
-            self.actor_opt.step()
-            alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
-            self.alpha_opt.zero_grad(set_to_none=True)
-            alpha_loss.backward()
-            self.alpha_opt.step()
-
-            with torch.no_grad():
-                for target_p, p in zip(self.targets.parameters(), self.critics.parameters()):
-                    target_p.lerp_(p, cfg.tau)
-            self.gradient_steps += 1
+            stats = self._gradient_step(self.buffer.sample(self.rng, self.cfg.batch_size))
         self._actor_layers = None
-        stats.critic_loss, stats.actor_loss = critic_loss.item(), actor_loss.item()
-        stats.alpha, stats.q_mean = self.log_alpha.exp().item(), q1.mean().item()
         return stats
+
+    @torch.no_grad()
+    def _gradient_step(self, batch: dict[str, np.ndarray]) -> UpdateStats:
+        """One step of critics, actor and temperature (Haarnoja et al. 2018, Algorithm 1), by hand."""
+        cfg, n, actions = self.cfg, len(batch["reward"]), self.n_actions
+        x, next_x = torch.from_numpy(batch["x"]), torch.from_numpy(batch["next_x"])
+        not_done = 1.0 - torch.from_numpy(batch["done"].astype(np.float32))
+        alpha = float(self.log_alpha.exp())
+
+        # the soft target: r + gamma (1 - done) (min Q_target(s', a') - alpha log pi(a' | s'))
+        next_action, next_logp = self._actor_kernel.forward(next_x)
+        next_q = self._target_kernel.forward(torch.cat([next_x, next_action], 1)).min(dim=0).values.squeeze(-1)
+        target = torch.from_numpy(batch["reward"]) + cfg.gamma * not_done * (next_q - alpha * next_logp)
+
+        # both critics on the mean squared error: d/dq of mean((q - target)^2) is 2 (q - target) / n
+        q = self._critic_kernel.forward(torch.cat([x, torch.from_numpy(batch["action"])], 1)).squeeze(-1)
+        error = q - target
+        self._critic_kernel.backward((error * (2.0 / n)).unsqueeze(-1))
+        adamw_step(self.critic_opt)
+
+        # the actor on mean(alpha log pi(a | s) - min Q(s, a)), a reparameterised, the critics held
+        action, logp = self._actor_kernel.forward(x)
+        q_pi = self._critic_kernel.forward(torch.cat([x, action], 1)).squeeze(-1)
+        q_min, lower = q_pi.min(dim=0)
+        d_q = torch.zeros(2, n, 1)
+        d_q[lower, torch.arange(n), 0] = -1.0 / n
+        d_input = self._critic_kernel.backward(d_q, weight_grads=False, input_grad=True)
+        self._actor_kernel.backward(d_input[:, -actions:], torch.full((n,), alpha / n))
+        adamw_step(self.actor_opt)
+
+        # the temperature on -mean(log alpha (log pi + target entropy))
+        self.log_alpha.grad = -(logp + self.target_entropy).mean()
+        adamw_step(self.alpha_opt)
+
+        torch._foreach_lerp_(self._target_params, self._critic_params, cfg.tau)
+        self.gradient_steps += 1
+        return UpdateStats(
+            critic_loss=float(error.square().mean(dim=1).sum()),
+            actor_loss=float((alpha * logp - q_min).mean()),
+            alpha=float(self.log_alpha.exp()),
+            q_mean=float(q[0].mean()),
+        )
 
     # --- checkpoints (tensors, arrays and numbers only) --------------------------------
     def state_dict(self) -> dict:
