@@ -286,6 +286,23 @@ def test_only_runs_the_matching_trials_and_refuses_a_pattern_matching_none(tmp_p
     assert not (tmp_path / "none").exists()
 
 
+def test_status_counts_environment_steps_for_trials_with_a_budget(tmp_path, capsys):
+    spec = {k: v for k, v in TINY.items() if k != "grid"}
+    spec.update(seeds=1, episodes=1000, set={**TINY["set"], "protocol.max_env_steps": 600})
+    path, out = write_study(tmp_path, spec), tmp_path / "out"
+    capsys.readouterr()
+    assert main(["study", str(path), "--out", str(out), "--status"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].split() == ["not", "started", "ddqn-her-Empty-5x5-s0", "600", "environment", "steps"]
+    assert lines[-1] == "1 not started; 600 environment steps left to train"
+    assert main(["study", str(path), "--out", str(out), "--workers", "1"]) == 0
+    trained = read_json(out / "trials" / "ddqn-her-Empty-5x5-s0" / "test.json")
+    assert trained["env_steps"] >= 600 and trained["episodes_trained"] < 1000  # the budget ended it
+    capsys.readouterr()
+    assert main(["study", str(path), "--out", str(out), "--status"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == "1 finished; 0 episodes left to train"
+
+
 def test_status_names_each_trials_state_and_the_episodes_left_without_running_anything(tmp_path, capsys):
     path = write_study(tmp_path, {**TINY, "seeds": 1, "grid": {"agent.q.lr": [0.0003, 0.001, 0.003, 0.01]}})
     out = tmp_path / "out"

@@ -265,17 +265,26 @@ def _study_status(study, out: Path, only: list[str] | None) -> int:
         elif s["state"] == "failed":
             detail = s["error"]
         elif s["state"] == "not started":
-            detail = f"{s['episodes']} episodes"
+            detail = f"{s['budget']:,} environment steps" if s["budget"] else f"{s['episodes']} episodes"
+        elif s["budget"]:
+            detail = f"evaluated to {s['env_steps']:,} of {s['budget']:,} environment steps (episode {s['episode']})"
         else:
             detail = f"evaluated to episode {s['episode']} of {s['episodes']}"
         if s.get("differs"):
             detail += f"; ran another configuration than today's: {', '.join(s['differs'])}"
         print(f"  {s['state']:<12} {s['name']}  {detail}")
     counts = Counter(s["state"] for s in states)
-    left = sum(s["episodes"] - s["episode"] for s in states if s["state"] != "finished")
+    unfinished = [s for s in states if s["state"] != "finished"]
+    by_steps = [s for s in unfinished if s["budget"]]
+    by_episodes = [s for s in unfinished if not s["budget"]]
+    left = []
+    if by_episodes or not by_steps:
+        left.append(f"{sum(s['episodes'] - s['episode'] for s in by_episodes):,} episodes")
+    if by_steps:
+        left.append(f"{sum(max(s['budget'] - s['env_steps'], 0) for s in by_steps):,} environment steps")
     summary = ", ".join(f"{counts[k]} {k}" for k in STATES if counts[k])
     adopted = sum(1 for s in states if s.get("adopted"))
-    print(f"{summary}{f' ({adopted} adopted)' if adopted else ''}; {left:,} episodes left to train")
+    print(f"{summary}{f' ({adopted} adopted)' if adopted else ''}; {' and '.join(left)} left to train")
     return 0
 
 

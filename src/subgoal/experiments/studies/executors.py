@@ -72,7 +72,8 @@ def trial_state(study_dir: Path, trial: Trial) -> dict:
     """Where a trial stands, read from its directory without writing there: ``finished`` (its test),
     ``running`` (a live process holds its lock), ``interrupted`` (a run without its test: the next
     study run resumes it), ``failed`` (its error.txt) or ``not started``; ``episode`` is the last
-    evaluated episode, ``episodes`` the trial's length; ``differs``, for a trial with a directory, the
+    evaluated episode, ``episodes`` the trial's length, ``budget`` its environment steps (0: none) and
+    ``env_steps`` those spent by its last evaluation; ``differs``, for a trial with a directory, the
     agent keys it ran with that today's resolution of the study would set otherwise."""
     from subgoal.experiments.files import read_json, read_metric_rows
     from subgoal.experiments.runs.rundir import is_held, is_run_dir
@@ -80,7 +81,8 @@ def trial_state(study_dir: Path, trial: Trial) -> dict:
     path = trial_dir(study_dir, trial)
     config = trial.config()
     episodes = config.protocol.episodes
-    state = {"name": trial.name, "episodes": episodes, "episode": 0}
+    state = {"name": trial.name, "episodes": episodes, "episode": 0, "budget": config.protocol.max_env_steps}
+    state["env_steps"] = 0
     if is_run_dir(path):
         state["differs"] = agent_differences(path, config)
     if (path / "test.json").is_file():
@@ -94,8 +96,9 @@ def trial_state(study_dir: Path, trial: Trial) -> dict:
             "adopted": adopted,
         }
     if (path / "metrics.csv").is_file():
-        rows = read_metric_rows(path / "metrics.csv", numeric=("episode",))
+        rows = read_metric_rows(path / "metrics.csv", numeric=("episode", "env_steps"))
         state["episode"] = int(rows[-1]["episode"]) if rows else 0
+        state["env_steps"] = int(rows[-1]["env_steps"]) if rows else 0
     if is_held(path):
         return {**state, "state": "running"}
     if (path / "error.txt").is_file():
