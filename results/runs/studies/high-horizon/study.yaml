@@ -6,6 +6,9 @@ algos:
 envs:
 - FourRooms-15x15
 seeds: 3
+seeds_per_condition:
+  high_horizon=15: 5
+  high_horizon=20: 5
 preset: thesis
 episodes: 25000
 grid:

@@ -6,6 +6,10 @@ algos:
 envs:
 - FourRooms-15x15
 seeds: 3
+seeds_per_condition:
+  low_horizon=4: 5
+  low_horizon=6: 5
+  low_horizon=8: 5
 preset: thesis
 episodes: 25000
 grid:

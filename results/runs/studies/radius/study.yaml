@@ -6,6 +6,10 @@ algos:
 envs:
 - FourRooms-15x15
 seeds: 3
+seeds_per_condition:
+  radius=1: 5
+  radius=2: 5
+  radius=5: 5
 preset: thesis
 episodes: 25000
 grid:

@@ -7,6 +7,9 @@ algos:
 envs:
 - FourRooms-15x15
 seeds: 3
+seeds_per_condition:
+  symmetric=False: 5
+  symmetric=True: 5
 preset: thesis
 episodes: 25000
 grid:
