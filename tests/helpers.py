@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import math
 import sys
 from pathlib import Path
 
@@ -23,13 +22,8 @@ FAST = [
 
 
 def outcome(test: dict) -> dict:
-    """A test.json without what the machine and its load decide: timings, the machine, peak memory;
-    a NaN (no success to measure steps by) as the word, so that two of them compare equal."""
-    return {
-        k: "nan" if isinstance(v, float) and math.isnan(v) else v
-        for k, v in test.items()
-        if "wall" not in k and k not in ("machine", "peak_rss_mb")
-    }
+    """A test.json without what the machine and its load decide: timings, the machine, peak memory."""
+    return {k: v for k, v in test.items() if "wall" not in k and k not in ("machine", "peak_rss_mb")}
 
 
 def metrics_without_wall(run: Path) -> list[dict]:

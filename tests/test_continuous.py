@@ -5,6 +5,7 @@ learning run, bit-exact resume and one-line refusals."""
 from __future__ import annotations
 
 import csv
+import json
 
 import numpy as np
 import pytest
@@ -162,7 +163,8 @@ def test_a_hierarchy_on_a_continuous_world_resumes_bit_exactly(tmp_path, two_cel
     out = tmp_path / "stopped"
     Trainer.create(cfg, out, quiet=True).train(stop_when=lambda test: True)
     resumed = Trainer.resume(out, quiet=True).train()
-    assert outcome(resumed) == outcome(expected)
+    # as JSON text, so that a NaN (no success to measure steps by) equals a NaN
+    assert json.dumps(outcome(resumed), sort_keys=True) == json.dumps(outcome(expected), sort_keys=True)
 
 
 def test_a_run_draws_its_continuous_episodes(tmp_path, two_cells):
