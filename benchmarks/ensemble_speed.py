@@ -3,7 +3,7 @@ own, against the seeds' networks stacked into one batched module (what training 
 as one ensemble would share).
 
     python benchmarks/ensemble_speed.py [--algo rcvl] [--env FourRooms-15x15] [--preset default]
-        [--set KEY=VALUE ...] [--steps 200] [--seeds 1 3 5] [--batch 256]
+        [--set KEY=VALUE ...] [--seconds 4] [--seeds 1 3 5] [--batch 256]
 
 The networks are the algorithm's own, at its configuration's widths (minibatch ``--batch``, every
 learner's default 256): every
@@ -25,10 +25,9 @@ free; timings of shared cores are noisy.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
 import torch
+from env_speed import median_rate  # the timing of the other speed figures
 from torch import nn
 
 from subgoal.algorithms import build_algorithm
@@ -100,9 +99,10 @@ class Stepper:
         self.kernel.forward(self.x_all)
         self.kernel.backward(self.d_all)
         gap = 0.0
-        for kernel, net, x, d, lo in zip(self.kernels, self.separate, self.x, self.d, range(0, 10**9, len(self.x[0]))):
+        for seed, (kernel, net, x, d) in enumerate(zip(self.kernels, self.separate, self.x, self.d)):
             kernel.forward(x)
             kernel.backward(d)
+            lo = seed * len(x)  # this seed's members in the stacked module
             for p, q in zip(net.parameters(), self.stacked.parameters()):
                 gap = max(gap, float((p.grad - q.grad[lo : lo + len(x)]).abs().max()))
         return gap
@@ -119,25 +119,12 @@ class Stepper:
         adamw_step(self.opt)
 
 
-def timed(step, steps: int, repeats: int = 5) -> float:
-    """Median seconds of one call of ``step`` over ``repeats`` blocks of ``steps`` calls."""
-    for _ in range(10):
-        step()
-    blocks = []
-    for _ in range(repeats):
-        tic = time.perf_counter()
-        for _ in range(steps):
-            step()
-        blocks.append((time.perf_counter() - tic) / steps)
-    return statistics.median(blocks)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--algo", default="rcvl")
     parser.add_argument("--env", default="FourRooms-15x15")
     parser.add_argument("--preset", default="default")
-    parser.add_argument("--steps", type=int, default=200, help="steps a timed block")
+    parser.add_argument("--seconds", type=float, default=4.0, help="timing of each figure (5 windows)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 3, 5])
     parser.add_argument("--batch", type=int, default=256, help="minibatch of every network's step")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a configuration override")
@@ -158,8 +145,8 @@ def main() -> None:
     for seeds in args.seeds:
         steppers = [Stepper(*shape, seeds=seeds, batch=batch) for shape in networks]
         gap = max(s.gradient_gap() for s in steppers)
-        separate = timed(lambda group=steppers: [s.step_separate() for s in group], args.steps)
-        stacked = timed(lambda group=steppers: [s.step_stacked() for s in group], args.steps)
+        separate = 1 / median_rate(lambda group=steppers: [s.step_separate() for s in group], 1, args.seconds)
+        stacked = 1 / median_rate(lambda group=steppers: [s.step_stacked() for s in group], 1, args.seconds)
         gains[seeds] = separate / stacked
         print(f"| {seeds} | {separate * 1e3:.2f} | {stacked * 1e3:.2f} | {gains[seeds]:.2f}x | {gap:.1e} |")
     if 3 in gains:

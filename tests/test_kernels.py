@@ -104,6 +104,16 @@ def _expectile_loss(q: torch.Tensor, target: torch.Tensor, expectile: float) -> 
     return 2 * (2 * (expectile - (u < 0).float()).abs() * u.square()).mean()
 
 
+def _squashed_sample(actor, x: torch.Tensor, noise: torch.Tensor):
+    h = torch.relu(actor.trunk(x))
+    mu, log_std = actor.mu(h), actor.log_std(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
+    std = log_std.exp()
+    z = mu + std * noise
+    a = torch.tanh(z)
+    log_prob = (-0.5 * ((z - mu) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(1)
+    return a, log_prob - torch.log(1 - a.pow(2) + 1e-6).sum(1)
+
+
 def _autograd_sac_step(sac: GoalSAC, batch, noise: torch.Tensor):
     """The SAC-v1 step of the original code through autograd, on a copy: twin critics on the
     Monte-Carlo return and their optimiser step; then V on min Q - alpha log pi and the actor on
@@ -123,14 +133,7 @@ def _autograd_sac_step(sac: GoalSAC, batch, noise: torch.Tensor):
     critic_grads = grads(critics)
 
     critics.requires_grad_(False)
-    h = torch.relu(actor.trunk(sg))
-    mu = actor.mu(h)
-    log_std = actor.log_std(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
-    std = log_std.exp()
-    z = mu + std * noise
-    a = torch.tanh(z)
-    log_prob = (-0.5 * ((z - mu) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(1)
-    log_prob = log_prob - torch.log(1 - a.pow(2) + 1e-6).sum(1)
+    a, log_prob = _squashed_sample(actor, sg, noise)
     u = (a + 1) / 2  # the box point scaled to [0, 1], or its hat weights (networks.hat_features)
     if cfg.encoding == "grid":
         u = torch.clamp(1 - ((u * ref.box)[:, ref._axis_of] - ref._centres).abs(), min=0)
@@ -162,16 +165,6 @@ def test_sac_step_equals_the_autograd_sac_step(expectile, encoding, goal_mode):
     assert_close(grads(sac.critics), expected_critics)
     assert_close(grads(sac.v), expected_v)
     assert_close(grads(sac.actor), expected_actor)
-
-
-def _squashed_sample(actor, x: torch.Tensor, noise: torch.Tensor):
-    h = torch.relu(actor.trunk(x))
-    mu, log_std = actor.mu(h), actor.log_std(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
-    std = log_std.exp()
-    z = mu + std * noise
-    a = torch.tanh(z)
-    log_prob = (-0.5 * ((z - mu) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(1)
-    return a, log_prob - torch.log(1 - a.pow(2) + 1e-6).sum(1)
 
 
 def test_continuous_sac_step_equals_the_autograd_sac_step():

@@ -81,8 +81,8 @@ def trial_state(study_dir: Path, trial: Trial) -> dict:
     path = trial_dir(study_dir, trial)
     config = trial.config()
     episodes = config.protocol.episodes
-    state = {"name": trial.name, "episodes": episodes, "episode": 0, "budget": config.protocol.max_env_steps}
-    state["env_steps"] = 0
+    budget = config.protocol.max_env_steps
+    state = {"name": trial.name, "episodes": episodes, "episode": 0, "budget": budget, "env_steps": 0}
     if is_run_dir(path):
         state["differs"] = agent_differences(path, config)
     if (path / "test.json").is_file():
