@@ -93,3 +93,27 @@ def test_every_page_of_docs_is_in_the_site_navigation():
     nav = set(names(yaml.safe_load((ROOT / "mkdocs.yml").read_text())["nav"]))
     pages = {str(p.relative_to(ROOT / "docs")) for p in (ROOT / "docs").rglob("*.md")}
     assert pages - nav == set()
+
+
+LINK = re.compile(r"\]\(([^)\s]+)\)")
+
+
+def _tracked() -> set[Path] | None:
+    """The files git tracks, or None outside a checkout (a file on disk need not be in the repo)."""
+    done = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True)
+    if done.returncode != 0:
+        return None
+    return {(ROOT / name).resolve() for name in done.stdout.decode().split("\0") if name}
+
+
+def test_every_relative_link_and_figure_is_in_the_repository():
+    tracked = _tracked()
+    missing = []
+    for page in PAGES:
+        for target in LINK.findall(page.read_text()):
+            if re.match(r"[a-z]+:", target) or target.startswith("#"):
+                continue
+            path = (page.parent / target.split("#")[0]).resolve()
+            if not path.exists() or (tracked is not None and path.is_file() and path not in tracked):
+                missing.append(f"{page.relative_to(ROOT)} -> {target}")
+    assert missing == []

@@ -200,3 +200,47 @@ def test_ctrl_c_ends_a_run_with_its_update_process_in_one_line(tmp_path):
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err[-3000:]
     assert err.strip().count("\n") == 0 and "interrupted" in err, err[-2000:]
+
+
+INTERRUPTED_RECEIVE_SCRIPT = """
+import signal, sys, time
+from subgoal.algorithms import build_algorithm
+from subgoal.experiments.runs.trainer import make_world
+from subgoal.experiments.setup import resolve_config
+
+def interrupt(*_):
+    raise KeyboardInterrupt
+
+if __name__ == "__main__":
+    cfg = resolve_config("rcvl", env="FourRooms-5x5")
+    algo = build_algorithm("rcvl", make_world(cfg)[0], cfg.agent, 0)
+    algo.train_episode(0)
+    algo.start_update_process(1)
+    runner = algo.learners.low._runner
+    start = time.perf_counter()
+    runner.optimizer_state()
+    signal.signal(signal.SIGALRM, interrupt)
+    signal.setitimer(signal.ITIMER_REAL, float(sys.argv[1]) * (time.perf_counter() - start))
+    try:
+        while True:
+            runner.optimizer_state()
+    except KeyboardInterrupt:
+        pass
+    start = time.perf_counter()
+    algo.close()
+    print(time.perf_counter() - start)
+"""
+
+
+@pytest.mark.parametrize("at", [0.3, 0.6, 0.9])
+def test_ctrl_c_while_the_optimiser_state_comes_back_is_silent_and_quick(tmp_path, at):
+    """The state crosses the pipe as bytes, so no half-done handle fetch is left for either process
+    to complain about, and a child blocked sending its reply is not waited for."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "interrupt.py"
+    script.write_text(INTERRUPTED_RECEIVE_SCRIPT)
+    done = subprocess.run([sys.executable, str(script), str(at)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stderr == "", done.stderr[-2000:]
+    assert float(done.stdout) < 3.0  # not the 5 s a blocked child would be given

@@ -14,11 +14,13 @@ or without the child (tests/test_update_process.py compares every weight).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import signal
 import sys
 from collections.abc import Callable, Iterator
 from typing import Any, Protocol
 
+import numpy as np
 import torch
 import torch.multiprocessing as mp
 
@@ -105,12 +107,14 @@ class UpdateProcess:
         return value
 
     def optimizer_state(self) -> dict:
-        return self._call("get_optimizer")
+        return _tensors(self._call("get_optimizer"))
 
     def load_optimizer_state(self, state: dict) -> None:
-        self._call("set_optimizer", state)
+        self._call("set_optimizer", _tensor_bytes(state))
 
     def close(self) -> None:
+        if self._torn:  # it may be blocked sending the reply nobody reads; its state is lost anyway
+            self._process.kill()
         if self._process.is_alive():
             with contextlib.suppress(OSError):  # it may die between the check and the send
                 self._conn.send(("stop",))
@@ -118,6 +122,39 @@ class UpdateProcess:
         if self._process.is_alive():
             self._process.kill()
         self._conn.close()
+
+
+@dataclasses.dataclass
+class _TensorBytes:
+    """A tensor that crosses the pipe as its bytes.
+
+    A tensor pickled by torch.multiprocessing crosses as a shared-memory handle that the receiver
+    fetches afterwards over a socket from the sender's resource-sharing thread; a receive cut short
+    by Ctrl-C leaves that fetch half done and the sender's thread prints a traceback. The
+    optimiser's state moves only at start, checkpoint and end, so copying it costs nothing that
+    matters."""
+
+    array: np.ndarray
+
+
+def _tensor_bytes(value):
+    if isinstance(value, torch.Tensor):
+        return _TensorBytes(value.detach().cpu().numpy().copy())
+    if isinstance(value, dict):
+        return {key: _tensor_bytes(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_tensor_bytes(item) for item in value)
+    return value
+
+
+def _tensors(value):
+    if isinstance(value, _TensorBytes):
+        return torch.from_numpy(value.array)
+    if isinstance(value, dict):
+        return {key: _tensors(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_tensors(item) for item in value)
+    return value
 
 
 @contextlib.contextmanager
@@ -150,7 +187,11 @@ def _serve(conn, threads: int) -> None:
 
     def init(make_steps: Callable[[], Steps]) -> None:
         steps = make_steps()
-        handlers.update(run=steps.run, get_optimizer=steps.optimizer_state, set_optimizer=steps.load_optimizer_state)
+        handlers.update(
+            run=steps.run,
+            get_optimizer=lambda: _tensor_bytes(steps.optimizer_state()),
+            set_optimizer=lambda state: steps.load_optimizer_state(_tensors(state)),
+        )
 
     handlers["init"] = init
     while True:
