@@ -141,3 +141,17 @@ def test_config_validation():
     for bad, match in [({"batch_size": 0}, "batch_size"), ({"tau": 0.0}, "tau"), ({"encoding": "x"}, "encoding")]:
         with pytest.raises(ValueError, match=match):
             DDQNConfig(**bad).validate()
+
+
+@pytest.mark.parametrize("gamma", [1.0, 0.95])
+def test_steps_in_bulk_are_the_per_call_steps(gamma):
+    """The planner's torch path over many pairs, across its chunk boundaries, reads the same
+    steps as acting's numpy copy of the weights (to float32 rounding)."""
+    world = World(resolve_layout("FourRooms-15x15"))
+    agent = GoalDDQN(world, DDQNConfig(gamma=gamma), np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    poses = rng.integers(world.n_poses, size=10_000)
+    goals = rng.integers(world.n_goals, size=10_000)
+    bulk = agent.expected_steps_in_bulk(poses, goals, chunk=4096)
+    np.testing.assert_allclose(bulk, agent.expected_steps(poses, goals), rtol=1e-5, atol=1e-5)
+    assert bulk.shape == (10_000,) and np.ptp(bulk) > 0  # the pairs differ: not one value broadcast

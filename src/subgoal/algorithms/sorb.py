@@ -38,7 +38,6 @@ EdgeSource = Literal["value", "oracle"]
 
 THESIS_WORLD_MAX_DIST = 10.0  # at FourRooms-15x15; sized with the world (sized_defaults)
 GRAPH_FIGURES = ("graph_nodes", "graph_edges", "planning_wall_seconds_per_episode", "replans_per_episode")
-PAIRS_PER_CHUNK = 65_536  # network rows per call while weighing the graph (activations ~ 32 MB)
 
 
 @dataclass
@@ -91,12 +90,7 @@ class SoRB(FlatDDQN):
             if self._oracle is None:
                 self._oracle = Oracle(self.world)
             return self._oracle.steps(poses, goals).astype(np.float64)
-        out = np.empty(len(poses))
-        for lo in range(0, len(poses), PAIRS_PER_CHUNK):
-            out[lo : lo + PAIRS_PER_CHUNK] = self.q.expected_steps(
-                poses[lo : lo + PAIRS_PER_CHUNK], goals[lo : lo + PAIRS_PER_CHUNK]
-            )
-        return out
+        return self.q.expected_steps_in_bulk(poses, goals).astype(np.float64)
 
     def _nodes(self, rng: np.random.Generator) -> np.ndarray:
         stored = self.q.buffer.data["next_state"][: len(self.q.buffer)]

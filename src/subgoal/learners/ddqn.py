@@ -227,7 +227,24 @@ class GoalDDQN:
         a goal d steps away is -(1 - g**(d-1)) / (1 - g): for g = 1 (Table A.3) d = 1 - max Q.
         """
         poses, goals = np.asarray(poses, dtype=np.int64), np.asarray(goals, dtype=np.int64)
-        v = self._numpy_q(poses, goals).max(axis=-1)
+        return self._steps_of_value(self._numpy_q(poses, goals).max(axis=-1))
+
+    @torch.no_grad()
+    def expected_steps_in_bulk(self, poses, goals, chunk: int = 4096) -> np.ndarray:
+        """``expected_steps`` for pairs by the hundred thousand (a planner weighing a graph).
+
+        torch's fused products on chunks whose activations stay in cache (4,096 rows of 128 floats:
+        2 MB) run about twice as fast as the numpy copy's products on one large array, whose bias
+        and ReLU passes stream through memory; the values agree with ``expected_steps`` to float32
+        rounding (``benchmarks/sorb_speed.py`` times both)."""
+        poses, goals = np.asarray(poses, dtype=np.int64), np.asarray(goals, dtype=np.int64)
+        v = np.empty(len(poses), dtype=np.float32)
+        for lo in range(0, len(poses), chunk):
+            x = self.encoder.inputs(poses[lo : lo + chunk], goals[lo : lo + chunk])
+            v[lo : lo + chunk] = self.q(x).amax(dim=1).cpu().numpy()
+        return self._steps_of_value(v)
+
+    def _steps_of_value(self, v: np.ndarray) -> np.ndarray:
         g = self.cfg.gamma
         if g == 1.0:
             return 1.0 - v
