@@ -24,6 +24,7 @@ nav:
       - Main comparison: results/main-comparison.md
       - Long horizons: results/long-horizons.md
       - Peers: results/peers.md
+      - Continuous navigation: results/continuous.md
       - Thesis studies: results/thesis-studies.md
       - Speed: results/speed.md
       - Development runs: results/development.md

@@ -23,6 +23,14 @@ study_section() {
   echo
 }
 
+glance_and_study() {  # a study's worlds by algorithm against RCVL, then its report
+  echo "At a glance (\`subgoal report $1 --by-world rcvl\`):"
+  echo
+  $S report "$1" --by-world rcvl
+  echo
+  study_section "$1"
+}
+
 runs_table() {  # a table of run directories, without the report's two header lines
   $S report "$@" | sed '1,2d'
 }
@@ -55,6 +63,7 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
   echo "| [Main comparison](main-comparison.md) | the thesis's Tables 5.4-5.5: DDQN, DDQN+HER, LRGP and RCVL in the Empty room and FourRooms 15x15; RCVL as the thesis, with our training, with our defaults; RCRL |"
   echo "| [Long horizons](long-horizons.md) | FourRooms 31x31 and 51x51, NineRooms 23x23, braided 21x21 mazes, with the defaults sized to the world |"
   echo "| [Peers](peers.md) | SoRB and tabular HierQ with 2 and 3 levels beside RCVL, LRGP and DDQN+HER, world by world |"
+  echo "| [Continuous navigation](continuous.md) | RCVL and LRGP on MuJoCo's PointMaze through the cell abstraction, against flat SAC+HER |"
   echo "| [Thesis studies](thesis-studies.md) | the eight development studies of §5.2-5.3 re-run as the thesis ran them, each conclusion judged as a claim |"
   echo "| [Speed](speed.md) | time to solve, the floating-point floor, cost and memory as the world grows |"
   echo "| [Development runs](development.md) | the runs and probes behind the choices of the defaults |"
@@ -153,8 +162,21 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
   echo "configuration and seed, adopted (marked †: their wall-clock is the scale study's); the"
   echo "archive's ANNOTATIONS.md says how each trial ran."
   echo
-  study_section results/runs/studies/peers
+  glance_and_study results/runs/studies/peers
 } > "$OUT/peers.md"
+
+{
+  echo "# Continuous navigation"
+  echo
+  provenance
+  echo "RCVL and LRGP on Gymnasium-Robotics' PointMaze through the cell abstraction, beside flat SAC+HER on"
+  echo "the same harness ([the guide](../continuous.md)): every algorithm with the same budget of environment"
+  echo "steps, 3 seeds; steps / optimal is over a lower bound no episode can beat (the guide derives it)."
+  echo "The table holds the trials archived so far, and \`subgoal study continuous --status\`"
+  echo "lists the rest; the archive's ANNOTATIONS.md says how each trial ran."
+  echo
+  glance_and_study results/runs/studies/continuous
+} > "$OUT/continuous.md"
 
 {
   echo "# The thesis studies"
@@ -238,10 +260,11 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
   echo
   for study in results/runs/studies/*/; do
     name=$(basename "$study")
-    case " main-comparison rcvl-thesis rcvl-improved rcrl scale scale-51 $THESIS_STUDIES " in
+    case " main-comparison rcvl-thesis rcvl-improved rcrl scale scale-51 peers continuous $THESIS_STUDIES " in
       *" $name "*) continue ;;
     esac
     [ -f "$study/study.yaml" ] && study_section "${study%/}"
   done
 } > "$OUT/development.md"
-echo "wrote $OUT/"
+.venv/bin/python scripts/generated_blocks.py README.md
+echo "wrote $OUT/ and README.md's generated blocks"

@@ -117,3 +117,15 @@ def test_every_relative_link_and_figure_is_in_the_repository():
             if not path.exists() or (tracked is not None and path.is_file() and path not in tracked):
                 missing.append(f"{page.relative_to(ROOT)} -> {target}")
     assert missing == []
+
+
+def test_the_readme_blocks_are_their_commands_output():
+    """The README's generated tables are what their commands print from the archived runs today."""
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "generated_blocks.py"), "--check", str(ROOT / "README.md")],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    marker = "<!-- generated: subgoal report results/runs/studies/peers --by-world rcvl -->"
+    assert marker in (ROOT / "README.md").read_text()

@@ -163,7 +163,16 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
         print(claims_summary(args.runs), end="")
         return 0
-    if len(args.runs) == 1 and (args.runs[0] / "study.yaml").is_file():
+    is_study = len(args.runs) == 1 and (args.runs[0] / "study.yaml").is_file()
+    if args.by_world:
+        from subgoal.experiments.reports.world_summary import world_summary
+
+        if not is_study:
+            print("subgoal report: error: --by-world takes one study directory", file=sys.stderr)
+            return 2
+        print(world_summary(args.runs[0], args.by_world), end="")
+        return 0
+    if is_study:
         text = study_report(args.runs[0])
         atomic_write_text(args.runs[0] / "report.md", text)
         if args.out:
@@ -409,6 +418,11 @@ def add_experiment_commands(sub) -> None:
     p.add_argument("--out", type=Path, help="study: also write the report here (e.g. docs/results/my-study.md)")
     p.add_argument(
         "--claims", action="store_true", help="study directories: one table of their claims of the thesis, judged"
+    )
+    p.add_argument(
+        "--by-world",
+        metavar="ALGO",
+        help="a study: one row a world, one column an algorithm, and whether a rival matches or beats ALGO",
     )
     p.set_defaults(func=_cmd_report)
 
