@@ -25,26 +25,40 @@ from collections import defaultdict
 from concurrent.futures import ThreadPoolExecutor
 
 import torch
-from train_speed import macs, matmul_gflops  # this folder: the scripts run as files
+from train_speed import macs, matmul_gflops, step_flops  # this folder: the scripts run as files
 
 from subgoal.algorithms import build_algorithm
 from subgoal.experiments.runs.trainer import make_world
 from subgoal.experiments.setup import resolve_config
 
 
-def update_flops(algo) -> tuple[float, float]:
-    """FLOPs of one episode's updates, (low, high). A pass backward costs two forward (weights and
-    inputs); a DDQN step runs s and s' through the online net, s' through the target and back;
-    a critic step the twin critics forward and back; a policy step the actor forward and back, the
-    critics forward and back to their inputs, V forward and back. The V target on s', which
-    Monte-Carlo tuples skip, is not counted."""
-    low, high = algo.learners.low, algo.learners.high
-    low_step = 2 * low.cfg.batch_size * macs(low.q) * (1 + 1 + 1 + 2)
+def sac_step_flops(high) -> tuple[float, float]:
+    """FLOPs of one critic step and of one policy step of the high SAC. A pass backward costs two
+    forward (weights and inputs); a critic step runs the twin critics forward and back; a policy step
+    the actor forward and back, the critics forward and back to their inputs, V forward and back.
+    The V target on s', which Monte-Carlo tuples skip, is not counted."""
     critics, actor, v = macs(high.critics), macs(high.actor), macs(high.v)
-    critic_step = 2 * high.cfg.batch_size * critics * 3
-    policy_step = 2 * high.cfg.batch_size * (3 * actor + 2 * critics + 3 * v)
+    batch = high.cfg.batch_size
+    return 2 * batch * critics * 3, 2 * batch * (3 * actor + 2 * critics + 3 * v)
+
+
+def update_flops(algo) -> tuple[float, float]:
+    """FLOPs of one episode's updates, (low, high): the low DDQN's steps (``step_flops``) and the
+    high SAC's critic steps with a policy step every ``policy_every``."""
+    low, high = algo.learners.low, algo.learners.high
+    critic_step, policy_step = sac_step_flops(high)
     n = high.cfg.updates_per_episode
-    return low.cfg.updates_per_episode * low_step, n * critic_step + n / high.cfg.policy_every * policy_step
+    return low.cfg.updates_per_episode * step_flops(low), n * critic_step + n / high.cfg.policy_every * policy_step
+
+
+def run_flops(algo) -> tuple[float, float]:
+    """FLOPs of every gradient step a trained agent took, (low or flat DDQN, high SAC)."""
+    if not algo.hierarchical:
+        return algo.q.gradient_steps * step_flops(algo.q), 0.0
+    low, high = algo.learners.low, algo.learners.high
+    critic_step, policy_step = sac_step_flops(high)
+    policy_steps = -(-high.gradient_steps // high.cfg.policy_every)  # the first of every policy_every
+    return low.gradient_steps * step_flops(low), high.gradient_steps * critic_step + policy_steps * policy_step
 
 
 def timed(table: dict, name: str, fn):

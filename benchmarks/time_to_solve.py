@@ -11,21 +11,36 @@ episodes; the run stops at the first test that meets the task's bar. The runs ar
 episodes and the training wall-clock at that test (the time of the benchmark's own tests is
 taken out), then the median per task. Run it with both cores free. The last line is
 ``time_to_0.97 <median seconds> s``, RCVL's median.
+
+Beside each seed's time, the floor of that run and ``time / floor``. The floor is the run's gradient
+steps (counted on its learners, their FLOPs from the networks' shapes) at the float32 rate of a
+2048² product measured in this process, plus the rest of its training episodes' work (acting,
+proposals, relabelling, memory) at the rate measured alone: 200 training episodes of the solved
+agent with its gradient steps switched off, seconds per environment step, times the run's
+environment steps. With the low level's steps in a second process the floor is the larger of the
+two processes' shares (low steps; high steps and the rest), else their sum. The protocol's
+evaluations (about 1 ms per training episode) are in the time, not in the floor.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
+
+from hierarchy_speed import run_flops  # this folder: the scripts run as files
+from train_speed import matmul_gflops
 
 from subgoal.experiments.config import parse_set
 from subgoal.experiments.files import read_json
 from subgoal.experiments.machine import machine
 from subgoal.experiments.runs.trainer import Trainer
 from subgoal.experiments.setup import resolve_config
+from subgoal.learners.ddqn import no_update
 
 
 @dataclass(frozen=True)
@@ -52,8 +67,32 @@ TASKS = {
 }
 
 
-def time_to_solve(task: Task, seed: int, check_every: int, root: Path, overrides: dict) -> dict | None:
-    """The first periodic test that solves the task: episodes, training seconds, its metrics."""
+def acting_seconds_per_step(algo, episode: int, episodes: int = 200) -> float:
+    """Seconds per environment step of training episodes without their gradient steps, on this
+    agent alone in the process: what the rest of a training episode costs."""
+    learners = algo.learners if algo.hierarchical else algo.q
+    update = learners.update
+    learners.update = (lambda: (math.nan, math.nan)) if algo.hierarchical else no_update
+    try:
+        steps, tic = 0, time.perf_counter()
+        for i in range(episodes):
+            steps += algo.train_episode(episode + i).steps
+        return (time.perf_counter() - tic) / steps
+    finally:
+        learners.update = update
+
+
+def run_floor(algo, env_steps: int, episode: int, two_processes: bool, rate: float) -> float:
+    """The run's floor in seconds (see the module's docstring)."""
+    low, high = run_flops(algo)
+    rest = env_steps * acting_seconds_per_step(algo, episode)
+    if two_processes:
+        return max(low / rate, high / rate + rest)
+    return (low + high) / rate + rest
+
+
+def time_to_solve(task: Task, seed: int, check_every: int, root: Path, overrides: dict, rate: float) -> dict | None:
+    """The first periodic test that solves the task: episodes, training seconds, the run's floor, its metrics."""
     checks = tuple(range(check_every, task.max_episodes, check_every))
     cfg = resolve_config(
         task.algo,
@@ -64,12 +103,14 @@ def time_to_solve(task: Task, seed: int, check_every: int, root: Path, overrides
         protocol={"episodes": task.max_episodes, "test_at": checks},
     )
     out = root / f"{task.algo}-s{seed}"
-    result = Trainer.create(cfg, out, quiet=True).train(stop_when=task.solved)
+    trainer = Trainer.create(cfg, out, quiet=True)
+    result = trainer.train(stop_when=task.solved)
     if not task.solved(result):
         return None
     earlier = [read_json(out / f"test-ep{e}.json") for e in checks if e < result["episodes_trained"]]
     train_seconds = result["wall_seconds"] - sum(t["test_wall_seconds"] for t in earlier)
-    return {"episodes": result["episodes_trained"], "seconds": train_seconds, **result}
+    floor = run_floor(trainer.algo, result["env_steps"], trainer.episode, cfg.protocol.update_process, rate)
+    return {"episodes": result["episodes_trained"], "seconds": train_seconds, "floor": floor, **result}
 
 
 def main() -> None:
@@ -80,7 +121,8 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a config override, all tasks")
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
-    print(f"machine: {machine()}")
+    rate = matmul_gflops() * 1e9
+    print(f"machine: {machine()}; float32 rate of a 2048² product, 1 thread: {rate / 1e9:.1f} GFLOP/s")
     medians = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.tasks.split(","):
@@ -89,7 +131,7 @@ def main() -> None:
             print(f"{task.algo} on {task.env} ({' '.join(args.set) or 'defaults'}) to {task.bar()}:")
             seconds = []
             for seed in seeds:
-                hit = time_to_solve(task, seed, args.check_every, Path(tmp), overrides)
+                hit = time_to_solve(task, seed, args.check_every, Path(tmp), overrides, rate)
                 if hit is None:
                     print(f"  seed {seed}: not solved in {task.max_episodes} episodes")
                     seconds.append(float("inf"))
@@ -98,7 +140,8 @@ def main() -> None:
                 print(
                     f"  seed {seed}: {hit['seconds']:7.1f} s, {hit['episodes']:6d} episodes, "
                     f"{hit['env_steps']} env steps (test success {hit['success_rate']:.3f}, "
-                    f"steps/optimal {hit['steps_over_optimal']:.3f})"
+                    f"steps/optimal {hit['steps_over_optimal']:.3f}); floor {hit['floor']:.1f} s, "
+                    f"time / floor {hit['seconds'] / hit['floor']:.2f}"
                 )
             medians[name] = statistics.median(seconds)
             print(f"  median {medians[name]:.1f} s over {len(seeds)} seeds")
