@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import os
 import signal
 import sys
 from collections.abc import Callable, Iterator
@@ -59,7 +60,7 @@ class UpdateProcess:
         with _main_module_hidden():
             self._process.start()
         child_end.close()
-        self._unanswered = 0  # steps submitted whose result was not yet taken
+        self._owed = 0  # replies the child sends or will send that were not yet read
         self._torn = False  # a receive was interrupted (Ctrl-C): the pipe may hold half a message
         # Sent after the start, not as the target's arguments: a failure to rebuild the steps in the
         # child is then the child's own error message, not a dead process.
@@ -67,10 +68,16 @@ class UpdateProcess:
         self.load_optimizer_state(optimizer_state)
 
     def _call(self, *message):
-        while self._unanswered:  # a request's reply comes after the replies still owed
-            self._answer()
-        self._send(message)
+        while self._owed:  # a request's reply comes after the replies still owed
+            self._receive()
+        self._request(message)
         return self._receive()
+
+    def _request(self, message) -> None:
+        # owed from before the send: Ctrl-C anywhere from here to the end of the reply's receive
+        # leaves it owed, and ``close`` does not wait for a child that may be blocked sending it
+        self._owed += 1
+        self._send(message)
 
     def _send(self, message) -> None:
         try:
@@ -88,6 +95,7 @@ class UpdateProcess:
         except BaseException:
             self._torn = True
             raise
+        self._owed -= 1
         if status == "error":
             raise UpdateProcessError(f"the update process failed: {value}")
         return value
@@ -97,14 +105,8 @@ class UpdateProcess:
         return f"the update process stopped (exit code {self._process.exitcode})"
 
     def submit(self, batches) -> Callable[[], Any]:
-        self._send(("run", batches))
-        self._unanswered += 1
-        return self._answer
-
-    def _answer(self):
-        value = self._receive()
-        self._unanswered -= 1
-        return value
+        self._request(("run", batches))
+        return self._receive
 
     def optimizer_state(self) -> dict:
         return _tensors(self._call("get_optimizer"))
@@ -113,7 +115,7 @@ class UpdateProcess:
         self._call("set_optimizer", _tensor_bytes(state))
 
     def close(self) -> None:
-        if self._torn:  # it may be blocked sending the reply nobody reads; its state is lost anyway
+        if self._owed:  # it may be blocked sending a reply nobody reads; its state is lost anyway
             self._process.kill()
         if self._process.is_alive():
             with contextlib.suppress(OSError):  # it may die between the check and the send
@@ -204,7 +206,9 @@ def _serve(conn, threads: int) -> None:
             continue
         command, *args = message
         if command == "stop":
-            return
+            # nothing of the child outlives it (the weights it wrote are the parent's shared memory):
+            # skip the interpreter's teardown, which takes seconds on a loaded machine
+            os._exit(0)
         try:
             reply = ("ok", handlers[command](*args))
         except Exception as exc:  # reported to the parent, which stops the run with one line
