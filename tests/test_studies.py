@@ -14,7 +14,8 @@ from subgoal.cli import main
 from subgoal.errors import UsageError
 from subgoal.experiments.files import read_json
 from subgoal.experiments.machine import machine
-from subgoal.experiments.reports.study_report import improvement_probabilities, interval_estimates, study_report
+from subgoal.experiments.reports.intervals import improvement_probabilities, interval_estimates
+from subgoal.experiments.reports.study_report import study_report
 from subgoal.experiments.runs.rundir import RunLock
 from subgoal.experiments.studies.claims import MARGINS, Claim, difference_interval, judge
 from subgoal.experiments.studies.executors import run_trials, trial_dir
