@@ -2,13 +2,20 @@
 # Regenerates the result pages docs/results/*.md (all but speed.md, which quotes the benchmarks) from
 # the run and study directories under results/runs/, never typed by hand (scripts/archive.sh copies
 # runs there from runs/). Each study's figures are copied beside the pages that show them.
+#   bash scripts/results.sh [PAGE ...]   e.g. `peers`: those pages alone (and README's generated blocks)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 S=.venv/bin/subgoal
 OUT=docs/results
 FIGURES=$OUT/figures
+ALL="index main-comparison long-horizons peers continuous thesis-studies development"
+for page in "$@"; do
+  [[ " $ALL " == *" $page "* ]] || { echo "results.sh: no page $page; the pages: $ALL" >&2; exit 2; }
+done
+PAGES=" ${*:-$ALL} "
+wanted() { [[ $PAGES == *" $1 "* ]]; }
 mkdir -p "$OUT"
-rm -rf "$FIGURES"
+if [ $# -eq 0 ]; then rm -rf "$FIGURES"; fi  # all pages: no figure of a study that is gone stays
 mkdir -p "$FIGURES"
 
 # A study's report, its figures copied to docs/results/figures/STUDY/ and its links pointed there.
@@ -54,6 +61,7 @@ provenance() {
 
 THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-samples repetitions low-horizon high-horizon"
 
+if wanted index; then
 {
   echo "# Results"
   echo
@@ -83,7 +91,9 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
   runs_table results/runs/studies/scale/trials/*
   echo
 } > "$OUT/index.md"
+fi
 
+if wanted main-comparison; then
 {
   echo "# Main comparison"
   echo
@@ -136,7 +146,9 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
   done
   echo
 } > "$OUT/main-comparison.md"
+fi
 
+if wanted long-horizons; then
 {
   echo "# Long horizons"
   echo
@@ -148,7 +160,9 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
     study_section results/runs/studies/$name
   done
 } > "$OUT/long-horizons.md"
+fi
 
+if wanted peers; then
 {
   echo "# Peers"
   echo
@@ -164,7 +178,9 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
   echo
   glance_and_study results/runs/studies/peers
 } > "$OUT/peers.md"
+fi
 
+if wanted continuous; then
 {
   echo "# Continuous navigation"
   echo
@@ -177,7 +193,9 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
   echo
   glance_and_study results/runs/studies/continuous
 } > "$OUT/continuous.md"
+fi
 
+if wanted thesis-studies; then
 {
   echo "# The thesis studies"
   echo
@@ -213,7 +231,9 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
     echo
   done
 } > "$OUT/thesis-studies.md"
+fi
 
+if wanted development; then
 {
   echo "# Development runs"
   echo
@@ -266,5 +286,6 @@ THESIS_STUDIES="symmetry low-learning-phase flat-vs-round radius preliminary-sam
     [ -f "$study/study.yaml" ] && study_section "${study%/}"
   done
 } > "$OUT/development.md"
+fi
 .venv/bin/python scripts/generated_blocks.py README.md
 echo "wrote $OUT/ and README.md's generated blocks"
