@@ -51,7 +51,7 @@ def study_report(study_dir: Path) -> str:
     """The markdown report of a study; also writes its figures into ``STUDY_DIR/figures``."""
     study_dir = Path(study_dir)
     study = load_study_dir(study_dir)
-    by_condition, failed, missing = _finished_trials(study_dir, study)
+    by_condition, failed, missing = finished_trials(study_dir, study)
     results = [r for rows in by_condition.values() for _, r in rows]
     runs = {t.name: read_metrics(trial_dir(study_dir, t)) for rows in by_condition.values() for t, _ in rows}
     adopted = {
@@ -81,7 +81,7 @@ def study_report(study_dir: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _finished_trials(study_dir: Path, study: Study):
+def finished_trials(study_dir: Path, study: Study):
     """The finished trials' tests by condition, the failed trials with their last error line, the rest."""
     by_condition: dict[str, list] = defaultdict(list)
     failed, missing = [], []
@@ -335,7 +335,7 @@ def _claims_section(study_dir: Path, study: Study, by_condition, runs) -> list[s
         "|---|---|---|---|---|",
     ]
     for claim, result in study_verdicts(study_dir, study, by_condition, runs):
-        short = [_grid_point(study, c) for c in (claim.a, claim.b)]
+        short = [grid_point(study, c) for c in (claim.a, claim.b)]
         lines.append(f"| {claim.says} | {short[0]} | {short[1]} | " + " | ".join(verdict_cells(claim, result)) + " |")
     return lines
 
@@ -368,7 +368,7 @@ def claims_summary(study_dirs: list[Path]) -> str:
     for study_dir in study_dirs:
         study = load_study_dir(study_dir)
         for claim, result in study_verdicts(study_dir, study):
-            points = " | ".join(_grid_point(study, c) for c in (claim.a, claim.b))
+            points = " | ".join(grid_point(study, c) for c in (claim.a, claim.b))
             lines.append(
                 f"| {study.name} | {claim.says} | {points} | " + " | ".join(verdict_cells(claim, result)) + " |"
             )
@@ -419,7 +419,7 @@ def _shorten(runs: tuple[str, ...]) -> str:
     return ", ".join(runs)
 
 
-def _grid_point(study: Study, condition: str) -> str:
+def grid_point(study: Study, condition: str) -> str:
     """A condition's name without its algorithm and world: the grid point."""
     trial = next(t for t in study.trials if t.condition == condition)
     return condition.removeprefix(f"{trial.algo}-{Path(trial.env).stem}-")

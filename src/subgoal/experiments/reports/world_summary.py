@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from subgoal.errors import UsageError
-from subgoal.experiments.reports.study_report import _finished_trials, _grid_point, load_study_dir
+from subgoal.experiments.reports.study_report import finished_trials, grid_point, load_study_dir
 from subgoal.experiments.studies.claims import LEVEL, MARGINS, Claim, difference_interval, judge
 
 METRIC = "test_success"
@@ -24,7 +24,7 @@ METRIC = "test_success"
 
 def _column(study, trial) -> str:
     """An algorithm as the study names it: its name, and its grid point or preset if it has one."""
-    point = _grid_point(study, trial.condition)
+    point = grid_point(study, trial.condition)
     return trial.algo if point == trial.condition else f"{trial.algo} {point}"
 
 
@@ -76,7 +76,7 @@ def _verdicts(reference: str, rivals: dict[str, list[float]], own: list[float]) 
 def world_summary(study_dir: Path, reference: str = "rcvl") -> str:
     """The markdown table of a study's finished trials by world and algorithm (see the module)."""
     study = load_study_dir(Path(study_dir))
-    by_condition, _, _ = _finished_trials(Path(study_dir), study)
+    by_condition, _, _ = finished_trials(Path(study_dir), study)
     columns: list[str] = []
     for trial in study.trials:
         if _column(study, trial) not in columns:
