@@ -29,13 +29,14 @@ def assert_close(a: list[torch.Tensor], b: list[torch.Tensor], atol: float = ATO
         torch.testing.assert_close(x, y, atol=atol, rtol=1e-4)
 
 
-@pytest.mark.parametrize("kind", ["sequential", "ensemble"])
+@pytest.mark.parametrize("kind", ["sequential", "ensemble", "twin critics"])
 def test_kernel_gradients_equal_autograd_on_the_first_rows(kind):
     torch.manual_seed(0)
-    net = mlp(7, (16, 16), 3) if kind == "sequential" else EnsembleMLP(2, 7, (16, 16), 3)
+    n_out = 1 if kind == "twin critics" else 3
+    net = mlp(7, (16, 16), n_out) if kind == "sequential" else EnsembleMLP(2, 7, (16, 16), n_out)
     reference = copy.deepcopy(net)
     x = torch.randn(10, 7, requires_grad=True)
-    d_out = torch.randn(1 if kind == "sequential" else 2, 6, 3)  # gradient at the first 6 of 10 rows
+    d_out = torch.randn(1 if kind == "sequential" else 2, 6, n_out)  # gradient at the first 6 of 10 rows
 
     out = reference(x)
     out = out.unsqueeze(0) if kind == "sequential" else out

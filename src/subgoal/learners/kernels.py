@@ -77,6 +77,12 @@ class MLPKernel:
             return cls(_linear_layers(net))
         return cls(_ensemble_layers(net.weights, net.biases))
 
+    def _single_output(self, w: torch.Tensor) -> bool:
+        """Whether a layer is stacked networks' one-unit head (the twin critics'): batched products
+        with one output column run 3-10x slower than each member's matrix-vector product
+        (``benchmarks/kernel_heads.py``)."""
+        return self.k > 1 and w.shape[2] == 1
+
     def _scratch(self, rows: int):
         if rows not in self._buffers:
             like = self.layers[0][0]
@@ -93,7 +99,11 @@ class MLPKernel:
         self._acts = [h]
         last = len(self.layers) - 1
         for i, (w, b, _, _) in enumerate(self.layers):
-            torch.baddbmm(b, h, w, out=outs[i])
+            if self._single_output(w):
+                for j in range(self.k):
+                    torch.addmv(b[j, 0], h[j], w[j, :, 0], out=outs[i][j, :, 0])
+            else:
+                torch.baddbmm(b, h, w, out=outs[i])
             h = outs[i]
             if i < last:
                 h.relu_()
@@ -111,12 +121,20 @@ class MLPKernel:
         for i in range(len(self.layers) - 1, -1, -1):
             w, _, w_grad, b_grad = self.layers[i]
             h = self._acts[i][:, :rows]
+            single = self._single_output(w)
             if weight_grads:
-                torch.bmm(h.transpose(1, 2), d, out=w_grad)
+                if single:
+                    for j in range(self.k):
+                        torch.mv(h[j].t(), d[j, :, 0], out=w_grad[j, :, 0])
+                else:
+                    torch.bmm(h.transpose(1, 2), d, out=w_grad)
                 torch.sum(d, 1, keepdim=True, out=b_grad)
             if i == 0 and not input_grad:
                 return None
-            torch.bmm(d, w.transpose(1, 2), out=grads[i])
+            if single:  # an outer product: no sums, so exactly the batched product's values
+                torch.mul(d, w.transpose(1, 2), out=grads[i])
+            else:
+                torch.bmm(d, w.transpose(1, 2), out=grads[i])
             d = grads[i]
             if i > 0:
                 torch.ops.aten.threshold_backward.grad_input(d, h, 0.0, grad_input=d)
