@@ -30,7 +30,7 @@ def acquisition(samples: int, env: str, seed: int, extra: dict) -> dict:
     for key, value in extra.items():
         overrides["agent"]["preliminary"][key] = value
     cfg = resolve_config("rcvl", preset="thesis", env=env, seed=seed, overrides=overrides)
-    algo = build_algorithm(cfg.algo, make_world(cfg), cfg.agent, cfg.seed)
+    algo = build_algorithm(cfg.algo, make_world(cfg)[0], cfg.agent, cfg.seed)
     wall, cpu = time.perf_counter(), time.process_time()
     env_steps = algo.prepare()
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu

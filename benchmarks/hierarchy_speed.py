@@ -117,7 +117,7 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     cfg = resolve_config(args.algo, preset=args.preset, env=args.env)
-    algo = build_algorithm(args.algo, make_world(cfg), cfg.agent, 0)
+    algo = build_algorithm(args.algo, make_world(cfg)[0], cfg.agent, 0)
     for ep in range(args.warmup):
         algo.train_episode(ep)
     if args.ops:

@@ -67,7 +67,7 @@ def main() -> None:
     args = parser.parse_args()
     hidden = [int(h) for h in args.hidden.split(",")]
     cfg = resolve_config("ddqn-her", env=args.env, agent={"q": {"hidden": hidden}})
-    world = make_world(cfg)
+    world, _ = make_world(cfg)
 
     print(f"network {hidden}, encoding {cfg.agent.q.encoding}, batch {cfg.agent.q.batch_size}")
     ratios = {}

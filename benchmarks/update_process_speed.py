@@ -35,7 +35,7 @@ def main() -> None:
     cfg = resolve_config(args.algo, env=args.env)
     agents = {}
     for name in ("one process", "update process"):
-        agents[name] = build_algorithm(args.algo, make_world(cfg), cfg.agent, 0)
+        agents[name] = build_algorithm(args.algo, make_world(cfg)[0], cfg.agent, 0)
     agents["update process"].start_update_process(1)
     times: dict[str, list[float]] = {name: [] for name in agents}
     # torch's generator is one per process: each agent keeps its own (both start from the seed's)

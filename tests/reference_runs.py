@@ -4,7 +4,9 @@
 the code *before* a change); ``test_reference_runs.py`` reruns them and compares every column but
 the wall-clock, string for string. Floating-point results depend on the CPU's matrix kernels, so
 each kind of machine has its own recording (its folder's ``MACHINE`` names it), compared only on a
-machine of that kind.
+machine of that kind. A change that rounds differently by design (a faster kernel) takes the runs
+it changes out of the recordings it cannot remake on this machine; their test skips there until
+a machine of that kind records them again.
 """
 
 from __future__ import annotations

@@ -27,6 +27,8 @@ def _same(a, b) -> bool:
 def test_a_short_run_is_the_recorded_one(tmp_path, name):
     if not (DATA / "MACHINE").is_file() or (DATA / "MACHINE").read_text().strip() != machine():
         pytest.skip(f"recorded on {RECORDED_ON}, this is {machine()}: rerun tests/reference_runs.py before a change")
+    if not (DATA / f"{name}.csv").is_file():
+        pytest.skip(f"{name} has no recording on {machine()}: python tests/reference_runs.py records it")
     rows, test = run(name, tmp_path)
     recorded = (DATA / f"{name}.csv").read_text().splitlines()
     assert rows[0] == recorded[0], "metrics.csv columns changed"

@@ -18,7 +18,7 @@ from torch import nn
 Layer = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]  # weight, bias, their gradients
 
 
-def _with_gradients(params) -> None:
+def with_gradients(params) -> None:
     """Gradient tensors that stay: the kernels write into views of them."""
     for p in params:
         if p.grad is None:
@@ -27,7 +27,7 @@ def _with_gradients(params) -> None:
 
 def _linear_layers(net: nn.Sequential) -> list[Layer]:
     """``(k=1, in, out)`` views of an ``nn.Sequential`` of Linear and ReLU, and of its gradients."""
-    _with_gradients(net.parameters())
+    with_gradients(net.parameters())
     layers = []
     for m in net:
         if isinstance(m, nn.Linear):
@@ -45,7 +45,7 @@ def _linear_layers(net: nn.Sequential) -> list[Layer]:
 
 
 def _ensemble_layers(weights: nn.ParameterList, biases: nn.ParameterList) -> list[Layer]:
-    _with_gradients((*weights, *biases))
+    with_gradients((*weights, *biases))
     return [(w, b, w.grad, b.grad) for w, b in zip(weights, biases)]
 
 

@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from subgoal.learners.kernels import MLPKernel, adamw_step
+from subgoal.learners.kernels import MLPKernel, adamw_step, with_gradients
 from subgoal.learners.networks import (
     Encoder,
     EncodingName,
@@ -124,39 +124,51 @@ class ActorKernel:
     backward by hand (kernels.py), for the policy step.
 
     Under the reparameterisation z = mu + std * eps the Gaussian's quadratic term is -eps^2 / 2, a
-    constant of the parameters, so only -log std and the tanh correction carry gradient.
+    constant of the parameters, so only -log std and the tanh correction carry gradient. The mean
+    and log-std heads run as one product each way, their weights side by side (as acting has them).
     """
 
     def __init__(self, actor: Actor):
-        self.trunk, self.mu, self.log_std = (MLPKernel.of(m) for m in (actor.trunk, actor.mu, actor.log_std))
+        self.trunk = MLPKernel.of(actor.trunk)
+        self.mu, self.log_std = actor.mu, actor.log_std
+        self.n_act = actor.mu.out_features
+        with_gradients((*self.mu.parameters(), *self.log_std.parameters()))
 
     @torch.no_grad()
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        h = self.trunk.forward(x)[0].relu()
-        mu = self.mu.forward(h)[0]
-        raw = self.log_std.forward(h)[0]
+        h = self.trunk.forward(x)[0].relu_()  # the trunk's own output buffer: its backward reads only inputs
+        w = torch.cat([self.mu.weight, self.log_std.weight])
+        out = torch.addmm(torch.cat([self.mu.bias, self.log_std.bias]), h, w.t())
+        mu, raw = out[:, : self.n_act], out[:, self.n_act :]
         log_std = raw.clamp(LOG_STD_MIN, LOG_STD_MAX)
         std = log_std.exp()
         eps = torch.randn_like(mu)
         a = torch.tanh(mu + std * eps)
         log_prob = (-0.5 * eps.square() - log_std - 0.5 * math.log(2 * math.pi)).sum(1)
         log_prob = log_prob - torch.log(1 - a.square() + 1e-6).sum(1)
-        self._saved = h, raw, std, eps, a
+        self._saved = h, w, raw, std, eps, a
         return a, log_prob
 
     @torch.no_grad()
     def backward(self, d_a: torch.Tensor, d_log_prob: torch.Tensor) -> None:
         """Writes the actor's gradients of a loss with these gradients at ``a`` and ``log_prob``."""
-        h, raw, std, eps, a = self._saved
+        h, w, raw, std, eps, a = self._saved
+        n = self.n_act
         d_lp = d_log_prob.unsqueeze(1)
         one_minus_a2 = 1 - a.square()
         d_a = d_a + d_lp * 2 * a / (one_minus_a2 + 1e-6)  # the tanh correction -log(1 - a^2 + 1e-6)
         d_z = d_a * one_minus_a2
         d_log_std = d_z * eps * std - d_lp
         d_raw = d_log_std * ((raw >= LOG_STD_MIN) & (raw <= LOG_STD_MAX))
-        d_h = self.mu.backward(d_z.unsqueeze(0), input_grad=True)
-        d_h = d_h + self.log_std.backward(d_raw.unsqueeze(0), input_grad=True)
-        self.trunk.backward((d_h * (h > 0)).unsqueeze(0))
+        d_out = torch.cat([d_z, d_raw], 1)
+        d_w, d_b = d_out.t() @ h, d_out.sum(0)
+        self.mu.weight.grad.copy_(d_w[:n])
+        self.log_std.weight.grad.copy_(d_w[n:])
+        self.mu.bias.grad.copy_(d_b[:n])
+        self.log_std.bias.grad.copy_(d_b[n:])
+        d_h = d_out @ w
+        torch.ops.aten.threshold_backward.grad_input(d_h, h, 0.0, grad_input=d_h)
+        self.trunk.backward(d_h.unsqueeze(0))
 
 
 class GoalSAC:
