@@ -51,7 +51,7 @@ def main() -> None:
                 if block >= warmup_blocks:
                     times[name].append(1000 * (time.perf_counter() - tic) / args.block)
                 torch_rng[name] = torch.get_rng_state()
-        same = all(torch.equal(a, b) for a, b in zip(*(agent.low.q.parameters() for agent in agents.values())))
+        same = all(torch.equal(a, b) for a, b in zip(*(agent.learners.low.q.parameters() for agent in agents.values())))
     finally:
         agents["update process"].close()
     alone, beside = (statistics.median(times[name]) for name in agents)
