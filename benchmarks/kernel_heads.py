@@ -3,14 +3,16 @@ with a single output column, part by part and in whole gradient steps, in one ru
 
     python benchmarks/kernel_heads.py [--seconds 2] [--episodes 300]
 
-A head of ``k`` stacked networks (the twin critics: k = 2) takes three products a step: the
-forward pass, the weight gradient and the input gradient. ``MLPKernel`` runs them member by member
-as matrix-vector products (the input gradient as an outer product) because torch's batched product
-is slow when the output has one column; this prints both ways for the heads of the continuous SAC
-(256 wide) and of RCVL's high-level SAC (128 wide), then one whole gradient step of each learner
-with the heads run each way (the batched way by switching the kernel's choice off), alternating the
-two ways three times (the median of each). Each timing is the median of 5 timed repeats after a
-warm-up, one torch thread; the ratio is batched / per member. Machine-dependent: compare the ratios.
+A head of ``k`` stacked networks (the twin critics: k = 2) takes three products a step: the forward
+pass, the weight gradient and the input gradient. ``MLPKernel`` runs them member by member as
+matrix-vector products (the input gradient as an outer product) because torch's batched product is
+slow when the output has one column; this runs the kernel both ways (the batched way by switching
+its choice off) for one head of the continuous SAC's shape (256 wide) and of RCVL's high-level SAC
+(128 wide), part by part (a part's figure includes the kernel's small bookkeeping: the bias
+gradient with the weight gradient, the sum over members with the input gradient), then one whole
+gradient step of each learner, alternating the two ways three times (the median of each). Each
+timing is the median of 5 timed repeats after a warm-up, one torch thread; the ratio is batched /
+per member. Machine-dependent: compare the ratios.
 """
 
 from __future__ import annotations
@@ -33,27 +35,16 @@ from subgoal.learners.kernels import MLPKernel
 BATCH = 256
 
 
-def head_products(k: int, width: int) -> dict[str, tuple]:
-    """The three products of a one-unit head, (batched, per member), on random operands."""
-    h, d = torch.randn(k, BATCH, width).relu(), torch.randn(k, BATCH, 1)
+def head_parts(k: int, width: int) -> dict[str, object]:
+    """The three products of a one-unit head, run by ``MLPKernel`` on random operands."""
     w, b = torch.randn(k, width, 1), torch.randn(k, 1, 1)
-    out, w_grad, in_grad = torch.empty(k, BATCH, 1), torch.empty(k, width, 1), torch.empty(k, BATCH, width)
-
-    def forward_each():
-        for j in range(k):
-            torch.addmv(b[j, 0], h[j], w[j, :, 0], out=out[j, :, 0])
-
-    def weight_grad_each():
-        for j in range(k):
-            torch.mv(h[j].t(), d[j, :, 0], out=w_grad[j, :, 0])
-
+    head = MLPKernel([(w, b, torch.empty_like(w), torch.empty_like(b))])
+    h, d = torch.randn(k, BATCH, width).relu(), torch.randn(k, BATCH, 1)
+    head.forward(h)
     return {
-        "forward": (lambda: torch.baddbmm(b, h, w, out=out), forward_each),
-        "weight gradient": (lambda: torch.bmm(h.transpose(1, 2), d, out=w_grad), weight_grad_each),
-        "input gradient": (
-            lambda: torch.bmm(d, w.transpose(1, 2), out=in_grad),
-            lambda: torch.mul(d, w.transpose(1, 2), out=in_grad),
-        ),
+        "forward": lambda: head.forward(h),
+        "weight gradient": lambda: head.backward(d),
+        "input gradient": lambda: head.backward(d, weight_grads=False, input_grad=True),
     }
 
 
@@ -86,12 +77,22 @@ def main() -> None:
     def us(run) -> float:
         return 1e6 / median_rate(run, 1, args.seconds)
 
+    def both_ways(run) -> tuple[float, float]:
+        """Microseconds a call with the heads batched and run member by member, the medians of
+        three turns each, so that a change of load hits both."""
+        batched, each = [], []
+        for _ in range(3):
+            with mock.patch.object(MLPKernel, "_single_output", lambda self, w: False):
+                batched.append(us(run))
+            each.append(us(run))
+        return statistics.median(batched), statistics.median(each)
+
     print(f"{machine()}, one torch thread, minibatch {BATCH}")
     print("| head | product | batched us | per member us | ratio |")
     print("|---|---|---|---|---|")
     for name, k, width in (("continuous SAC critics", 2, 256), ("RCVL high-level critics", 2, 128)):
-        for part, (batched, each) in head_products(k, width).items():
-            a, b = us(batched), us(each)
+        for part, run in head_parts(k, width).items():
+            a, b = both_ways(run)
             print(f"| {name} ({k} x {width} -> 1) | {part} | {a:.0f} | {b:.0f} | {a / b:.2f}x |")
 
     steps = {
@@ -101,12 +102,7 @@ def main() -> None:
     print("| gradient step | heads batched ms | heads per member ms | ratio |")
     print("|---|---|---|---|")
     for name, step in steps.items():
-        batched, each = [], []
-        for _ in range(3):  # the two ways in turn, so that a change of load hits both
-            with mock.patch.object(MLPKernel, "_single_output", lambda self, w: False):
-                batched.append(us(step) / 1e3)
-            each.append(us(step) / 1e3)
-        batched, each = statistics.median(batched), statistics.median(each)
+        batched, each = (t / 1e3 for t in both_ways(step))
         print(f"| {name} | {batched:.2f} | {each:.2f} | {batched / each:.2f}x |")
 
 

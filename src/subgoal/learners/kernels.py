@@ -78,9 +78,9 @@ class MLPKernel:
         return cls(_ensemble_layers(net.weights, net.biases))
 
     def _single_output(self, w: torch.Tensor) -> bool:
-        """Whether a layer is stacked networks' one-unit head (the twin critics'): batched products
-        with one output column run 3-10x slower than each member's matrix-vector product
-        (``benchmarks/kernel_heads.py``)."""
+        """Whether a layer is stacked networks' one-unit head (the twin critics'): its parts run
+        2.6-4.7x slower as batched products with one output column than member by member as
+        matrix-vector products (``benchmarks/kernel_heads.py``)."""
         return self.k > 1 and w.shape[2] == 1
 
     def _scratch(self, rows: int):
