@@ -79,7 +79,7 @@ class MLPKernel:
 
     def _single_output(self, w: torch.Tensor) -> bool:
         """Whether a layer is stacked networks' one-unit head (the twin critics'): its parts run
-        2.6-4.7x slower as batched products with one output column than member by member as
+        2.0-4.7x slower as batched products with one output column than member by member as
         matrix-vector products (``benchmarks/kernel_heads.py``)."""
         return self.k > 1 and w.shape[2] == 1
 
