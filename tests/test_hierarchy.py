@@ -322,6 +322,34 @@ def test_the_low_learner_acts_on_the_best_action_outside_those_excluded():
     assert learner.act(pose, goal, set(order)) == order[0]  # nothing left untried: the greedy action
 
 
+def test_the_low_learners_remembered_actions_follow_every_change_of_its_weights():
+    from subgoal.learners.ddqn import DDQNConfig, GoalDDQN
+
+    world = World(resolve_layout("Empty-5x5"))
+    learner = GoalDDQN(world, DDQNConfig(hidden=(16,), batch_size=4), np.random.default_rng(0))
+    other = GoalDDQN(world, DDQNConfig(hidden=(16,), batch_size=4), np.random.default_rng(1))
+    negated = {k: -v for k, v in learner.q.state_dict().items()}
+    pairs = [(p, g) for p in range(0, world.n_poses, 7) for g in range(0, world.n_goals, 5)]
+
+    def acted():
+        return [learner.act(p, g) for p, g in pairs]
+
+    def greedy():
+        return [int(np.argmax(learner.q_values([p], [g])[0])) for p, g in pairs]
+
+    before = acted()
+    assert before == acted() == greedy()
+    other.q.load_state_dict(negated)
+    other.q_target.load_state_dict(negated)
+    learner.load_state_dict(other.state_dict())
+    loaded = acted()
+    assert loaded == greedy() and loaded != before
+    poses, goals = (np.array(column) for column in zip(*pairs))
+    learner.store(poses, np.zeros_like(poses), np.full(len(poses), -1.0), poses, goals, np.zeros(len(poses), bool))
+    learner.update(50)
+    assert acted() == greedy() != loaded
+
+
 def test_expected_steps_reads_the_low_value_as_steps():
     algo, world = make_rcvl()
     for gamma, d in ((1.0, np.array([1.0, 2.0, 7.0])), (0.9, np.array([1.0, 3.0, 12.0]))):

@@ -16,6 +16,10 @@ import numpy as np
 
 from subgoal.worlds.core import N_DIRS, World
 
+# What the searches since the last add may hold: every cell's of a 51x51 world (10 MB), 800 of a
+# 101x101 world's 10,000 (a greedy episode proposes from a few hundred cells, a test from most).
+SEARCH_CACHE_BYTES = 32 * 2**20
+
 
 class VicinityMemory:
     """``goal_list`` indexed by cell, holding pose ids (3-D states)."""
@@ -53,7 +57,7 @@ class VicinityMemory:
             reached = np.unpackbits(np.bitwise_or.reduce(self.links[frontier], axis=0), count=n, bitorder="little")
             frontier = np.flatnonzero(reached.astype(bool) & (steps < 0))
             steps[frontier] = depth
-        if len(self._searched) >= 64:  # at 101x101 a search is 40 KB: keep the cache small
+        if len(self._searched) * steps.nbytes >= SEARCH_CACHE_BYTES:
             self._searched.clear()
         self._searched[cell] = steps
         return steps

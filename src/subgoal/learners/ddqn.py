@@ -59,6 +59,9 @@ class DDQNConfig:
         validate_learner(self, prefix)
 
 
+# Q rows ``act`` keeps between updates (about 200 bytes each): a test's distinct pairs many times over.
+MAX_ACT_ROWS = 200_000
+
 TRANSITION_FIELDS = {
     "state": np.int32,
     "action": np.int8,
@@ -174,6 +177,7 @@ class GoalDDQN:
         self.version = 0  # bumped by every update; greedy caches key on it
         self._numpy_version = -1
         self._numpy_layers: list[tuple[np.ndarray, np.ndarray]] = []
+        self._rows: dict[tuple[int, int], np.ndarray] = {}  # act's Q rows at ``_numpy_version``
         self._pose_np, self._goal_np = self.encoder.pose_np, self.encoder.goal_np
         self.gradient_steps = 0
 
@@ -201,6 +205,11 @@ class GoalDDQN:
     def _numpy_q(self, poses, goals) -> np.ndarray:
         """Q values on a numpy copy of the weights, refreshed whenever they changed: a few
         samples cost microseconds, where a torch call costs its fixed overhead."""
+        self._refresh_numpy()
+        h = np.concatenate([self._pose_np[poses], self._goal_np[goals]], axis=-1)
+        return numpy_forward(self._numpy_layers, h)
+
+    def _refresh_numpy(self) -> None:
         if self._numpy_version != self.version:
             self._numpy_layers = [
                 (m.weight.detach().cpu().numpy().T.copy(), m.bias.detach().cpu().numpy().copy())
@@ -208,13 +217,20 @@ class GoalDDQN:
                 if isinstance(m, nn.Linear)
             ]
             self._numpy_version = self.version
-        h = np.concatenate([self._pose_np[poses], self._goal_np[goals]], axis=-1)
-        return numpy_forward(self._numpy_layers, h)
+            self._rows.clear()
 
     def act(self, pose: int, goal: int, exclude: set[int] | frozenset[int] = frozenset()) -> int:
         """Greedy action for one (pose, goal), without torch overhead; the hierarchies call this every step.
-        With ``exclude``, the best action outside it (the plain greedy one if it holds them all)."""
-        q = self._numpy_q(pose, goal)
+        With ``exclude``, the best action outside it (the plain greedy one if it holds them all).
+
+        Between updates the weights stand still, so each pair's Q row is computed once: a test's
+        greedy runs ask for the same pairs again and again (9 times in 10 on Spiral-21x21)."""
+        self._refresh_numpy()
+        q = self._rows.get((pose, goal))
+        if q is None:
+            if len(self._rows) >= MAX_ACT_ROWS:
+                self._rows.clear()
+            q = self._rows[(pose, goal)] = self._numpy_q(pose, goal)
         if exclude and len(exclude) < q.shape[-1]:
             q = q.copy()
             q[list(exclude)] = -np.inf
