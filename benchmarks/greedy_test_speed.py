@@ -1,12 +1,13 @@
-"""A hierarchy's greedy test: with the low level's remembered Q rows and the memory's kept searches,
-against a forward pass per step and a search per proposal.
+"""A hierarchy's greedy test as the library runs it, against a torch actor, a low-level forward pass
+a step and a memory search a proposal.
 
     python benchmarks/greedy_test_speed.py [--run RUN_DIR] [--episodes 1000] [--repeats 3]
 
-Tests a trained run (``--run``, e.g. an RCVL run on Spiral-21x21, whose greedy episodes search the
-vicinity memory at every proposal) on ``--episodes`` of its test draws, alternately as the library
-runs it and with both of those savings switched off: ``GoalDDQN.act`` computing its Q row at
-every step, and the vicinity memory keeping at most 64 breadth-first searches. Without
+Tests a trained run (``--run``: an RCVL run on Spiral-21x21, whose greedy episodes search the
+vicinity memory at every proposal, or an LRGP run, which proposes hundreds of times an episode) on
+``--episodes`` of its test draws, alternately as the library runs it and with its savings switched
+off: the high level's actor run as a torch module for each proposal, ``GoalDDQN.act`` computing its
+Q row at every step, and the vicinity memory keeping at most 64 breadth-first searches. Without
 ``--run`` it first trains RCVL on FourRooms-15x15 for ``--train`` episodes (seed 0, defaults).
 Prints the median seconds of each way over ``--repeats``, their ratio, and whether the two tests'
 results agree to the last digit (they must: the savings are exact). One torch thread, one BLAS
@@ -29,12 +30,27 @@ import subgoal
 from subgoal.experiments.machine import machine
 from subgoal.hierarchy import vicinity
 from subgoal.learners.ddqn import GoalDDQN
+from subgoal.learners.sac import GoalSAC
 
 
 @contextmanager
 def without_savings(run):
-    """A forward pass for every ``act`` and at most 64 searches kept: what the test cost before."""
-    remembered_act, kept = GoalDDQN.act, vicinity.SEARCH_CACHE_BYTES
+    """A torch actor, a forward pass for every ``act`` and at most 64 searches kept: what the test
+    cost before."""
+    remembered_act, kept, numpy_propose = GoalDDQN.act, vicinity.SEARCH_CACHE_BYTES, GoalSAC.propose
+
+    @torch.no_grad()
+    def propose(self, state, goal, deterministic, noise=None):
+        a, _ = self.actor(self.encoder.inputs([state], [goal]), deterministic=deterministic)
+        coords = np.floor(((a[0] + 1) / 2 * self.box).numpy())
+        if noise is not None:
+            coords = coords + noise
+        coords = np.clip(coords, 0, self._dims - 1).astype(np.int64)
+        grid = int(np.ravel_multi_index(tuple(coords[::-1]), self._dims[::-1]))
+        cell = int(self.world.cell_id[coords[1], coords[0]])
+        if cell < 0:
+            return -1, grid
+        return (cell * 4 + int(coords[2]) if self.world.goal_mode == "pose" else cell), grid
 
     def act(self, pose, goal, exclude=frozenset()):
         q = self._numpy_q(pose, goal)
@@ -43,12 +59,12 @@ def without_savings(run):
             q[list(exclude)] = -np.inf
         return int(np.argmax(q))
 
-    GoalDDQN.act = act
+    GoalDDQN.act, GoalSAC.propose = act, propose
     vicinity.SEARCH_CACHE_BYTES = 64 * 4 * run._trainer.world.n_cells
     try:
         yield
     finally:
-        GoalDDQN.act, vicinity.SEARCH_CACHE_BYTES = remembered_act, kept
+        GoalDDQN.act, vicinity.SEARCH_CACHE_BYTES, GoalSAC.propose = remembered_act, kept, numpy_propose
 
 
 def main() -> None:
@@ -65,7 +81,7 @@ def main() -> None:
         def timed():
             start = time.perf_counter()
             result = run.evaluate(episodes=args.episodes)
-            return time.perf_counter() - start, {k: v for k, v in result.items() if "wall" not in k}
+            return time.perf_counter() - start, repr({k: v for k, v in result.items() if "wall" not in k})  # nan == nan
 
         times: dict[str, list[float]] = {"kept": [], "recomputed": []}
         results = {}
@@ -81,8 +97,8 @@ def main() -> None:
     print("| test | seconds | ms per episode |")
     print("|---|---|---|")
     for name, label in (
-        ("recomputed", "a Q row a step, 64 searches kept"),
-        ("kept", "Q rows remembered, every search kept"),
+        ("recomputed", "torch actor, a Q row a step, 64 searches kept"),
+        ("kept", "numpy actor, Q rows remembered, every search kept"),
     ):
         seconds = statistics.median(times[name])
         print(f"| {label} | {seconds:.2f} | {1000 * seconds / args.episodes:.2f} |")

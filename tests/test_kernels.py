@@ -15,6 +15,7 @@ from subgoal.learners.kernels import MLPKernel, adamw_step
 from subgoal.learners.networks import EnsembleMLP, mlp
 from subgoal.learners.sac import LOG_STD_MAX, LOG_STD_MIN, GoalSAC, SACConfig
 from subgoal.worlds import World, resolve_layout
+from subgoal.worlds.core import N_DIRS
 
 ATOL = 1e-5
 
@@ -231,3 +232,43 @@ def test_the_learners_run_on_the_device_they_are_given_and_refuse_one_the_machin
     for device, message in ((missing, f"no {missing} device"), ("toaster", "must name a torch device")):
         with pytest.raises(UsageError, match=message):
             resolve_config("rcvl", overrides={"agent": {"low": {"device": device}}})
+
+
+@pytest.mark.parametrize("goal_mode", ["pose", "position"])
+def test_the_actors_numpy_proposals_are_the_torch_actors(goal_mode):
+    """``GoalSAC.propose`` runs the actor on a numpy copy; the torch module, with the same draw from
+    torch's generator, proposes the same subgoals (sampled, greedy and with LRGP's noise), also after
+    a gradient step has changed the weights."""
+    world = World(resolve_layout("FourRooms-15x15"), goal_mode=goal_mode)
+    sac = GoalSAC(world, SACConfig(hidden=(32, 32)), np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+
+    def torch_proposal(state, goal, deterministic, noise):
+        with torch.no_grad():
+            a, _ = sac.actor(sac.encoder.inputs([state], [goal]), deterministic=deterministic)
+        coords = np.floor(((a[0] + 1) / 2 * sac.box).numpy()) + (0 if noise is None else noise)
+        coords = np.clip(coords, 0, sac._dims - 1).astype(np.int64)
+        grid = int(np.ravel_multi_index(tuple(coords[::-1]), sac._dims[::-1]))
+        cell = int(world.cell_id[coords[1], coords[0]])
+        if cell < 0:
+            return -1, grid
+        return (cell * N_DIRS + int(coords[2]) if goal_mode == "pose" else cell), grid
+
+    def proposals_agree(n=400):
+        for i in range(n):
+            state, goal = int(rng.integers(world.n_poses)), int(rng.integers(world.n_goals))
+            deterministic = bool(i % 2)
+            noise = rng.integers(-1, 2, size=sac.n_act) if i % 3 == 0 else None
+            torch.manual_seed(i)
+            expected = torch_proposal(state, goal, deterministic, noise)
+            torch.manual_seed(i)
+            assert sac.propose(state, goal, deterministic, noise) == expected
+
+    proposals_agree()
+    poses = rng.integers(world.n_poses, size=64)
+    goals = rng.integers(world.n_goals, size=64)
+    actions = sac.grid_ids(goals)
+    sac.store(poses, actions, np.full(64, -1.0, np.float32), poses, goals, np.zeros(64, bool))
+    sac.cfg.batch_size = 16
+    sac.update(3)
+    proposals_agree()

@@ -233,6 +233,9 @@ class GoalSAC:
         self._v_params, self._vt_params = list(self.v.parameters()), list(self.v_target.parameters())
         self._pose_np, self._goal_np = self.encoder.pose_np, self.encoder.goal_np
         self._numpy_critics: list[tuple[np.ndarray, np.ndarray]] = []
+        self._numpy_actor: list[tuple[np.ndarray, np.ndarray]] = []
+        self._box_np = self.box.numpy()
+        self._dims_list = self._dims.tolist()
         self._numpy_key: int | None = None
         self.gradient_steps = 0
 
@@ -242,24 +245,37 @@ class GoalSAC:
         coords = self.world.goal_xy(np.asarray(goals, dtype=np.int64))
         return np.ravel_multi_index(tuple(coords[:, ::-1].T), self._dims[::-1])
 
-    @torch.no_grad()
     def propose(self, state: int, goal: int, deterministic: bool, noise: np.ndarray | None = None):
         """One subgoal from the actor: ``(subgoal id, or -1 on a wall cell; grid action id)``.
 
         The squashed box point is floored and clipped onto the grid. ``noise``
         (integer offsets per coordinate) perturbs it first, as LRGP's re-proposal
         after a refused subgoal.
+
+        It runs ``Actor.forward`` on a numpy copy of the actor: LRGP proposes hundreds of times an
+        episode while it learns, and a torch call for one row cost most of its training time. The
+        sample's noise is drawn from torch's generator, as ``Actor.forward`` draws it.
         """
-        a, _ = self.actor(self.encoder.inputs([state], [goal]), deterministic=deterministic)
-        coords = np.floor(((a[0] + 1) / 2 * self._box).cpu().numpy())
+        self._refresh_numpy()
+        x = np.concatenate([self._pose_np[[state]], self._goal_np[[goal]]], axis=1)
+        mu, log_std = np.split(numpy_forward(self._numpy_actor, x)[0], 2)
+        if deterministic:
+            a = np.tanh(mu)
+        else:
+            std = np.exp(np.clip(log_std, LOG_STD_MIN, LOG_STD_MAX))
+            a = np.tanh(mu + std * torch.randn(1, self.n_act).numpy()[0])
+        coords = np.floor((a + 1) / 2 * self._box_np)
         if noise is not None:
             coords = coords + noise
-        coords = np.clip(coords, 0, self._dims - 1).astype(np.int64)
-        grid = int(np.ravel_multi_index(tuple(coords[::-1]), self._dims[::-1]))
+        # on Python ints from here: numpy's calls on a 2- or 3-vector cost more than the arithmetic
+        coords = [min(max(int(v), 0), n - 1) for v, n in zip(coords.tolist(), self._dims_list)]
+        grid = 0
+        for v, n in zip(reversed(coords), reversed(self._dims_list)):  # np.ravel_multi_index of coords[::-1]
+            grid = grid * n + v
         cell = int(self.world.cell_id[coords[1], coords[0]])
         if cell < 0:
             return -1, grid
-        return (cell * N_DIRS + int(coords[2]) if self.world.goal_mode == "pose" else cell), grid
+        return (cell * N_DIRS + coords[2] if self.world.goal_mode == "pose" else cell), grid
 
     def q_values(self, states, subgoals, goals, which: str = "min") -> np.ndarray:
         """Q(s, subgoal, g) for arrays of state, subgoal and goal ids, one batched evaluation.
@@ -269,12 +285,7 @@ class GoalSAC:
         (refreshed after every gradient step): a few dozen candidates cost microseconds
         instead of torch's per-call overhead.
         """
-        if self._numpy_key != self.gradient_steps:
-            self._numpy_critics = [
-                (w.detach().cpu().numpy().copy(), b.detach().cpu().numpy().copy())
-                for w, b in zip(self.critics.weights, self.critics.biases)
-            ]
-            self._numpy_key = self.gradient_steps
+        self._refresh_numpy()
         states, goals = np.asarray(states, dtype=np.int64), np.asarray(goals, dtype=np.int64)
         x = np.concatenate(
             [self._pose_np[states], self._goal_np[goals], self._action_np[self.grid_ids(subgoals)]], axis=1
@@ -283,6 +294,24 @@ class GoalSAC:
         if which == "q1":
             return q1
         return np.minimum(q1, q2) if which == "min" else (q1 + q2) / 2
+
+    def _refresh_numpy(self) -> None:
+        """The numpy copies of the critics and the actor (its heads side by side), made anew after
+        every gradient step."""
+        if self._numpy_key == self.gradient_steps:
+            return
+
+        def copy(t: torch.Tensor) -> np.ndarray:
+            return t.detach().cpu().numpy().copy()
+
+        self._numpy_critics = [(copy(w), copy(b)) for w, b in zip(self.critics.weights, self.critics.biases)]
+        trunk = [(copy(m.weight.T), copy(m.bias)) for m in self.actor.trunk.modules() if isinstance(m, nn.Linear)]
+        heads = (self.actor.mu, self.actor.log_std)
+        self._numpy_actor = [
+            *trunk,
+            (np.concatenate([copy(h.weight.T) for h in heads], axis=1), np.concatenate([copy(h.bias) for h in heads])),
+        ]
+        self._numpy_key = self.gradient_steps
 
     @torch.no_grad()
     def state_value(self, states, goals) -> np.ndarray:
