@@ -252,9 +252,10 @@ class GoalSAC:
         (integer offsets per coordinate) perturbs it first, as LRGP's re-proposal
         after a refused subgoal.
 
-        It runs ``Actor.forward`` on a numpy copy of the actor: LRGP proposes hundreds of times an
-        episode while it learns, and a torch call for one row cost most of its training time. The
-        sample's noise is drawn from torch's generator, as ``Actor.forward`` draws it.
+        It runs ``Actor.forward`` on a numpy copy of the actor: a failing LRGP episode proposes hundreds
+        of times, and a torch call for one row cost most of its greedy tests' time. The
+        sample's noise is drawn from torch's CPU generator, as ``Actor.forward`` draws it on the CPU
+        (with the networks on a GPU the module would draw from that device's generator instead).
         """
         self._refresh_numpy()
         x = np.concatenate([self._pose_np[[state]], self._goal_np[[goal]]], axis=1)
