@@ -18,7 +18,15 @@ from torch import nn
 
 from subgoal.errors import UpdateProcessError, UsageError
 from subgoal.learners.kernels import MLPKernel, adamw_step
-from subgoal.learners.networks import Encoder, EncodingName, mlp, numpy_forward, on_device, validate_learner
+from subgoal.learners.networks import (
+    Encoder,
+    EncodingName,
+    mlp,
+    numpy_forward,
+    numpy_layers,
+    on_device,
+    validate_learner,
+)
 from subgoal.learners.replay import ReplayBuffer
 from subgoal.learners.update_process import UpdateProcess
 from subgoal.worlds.core import N_ACTIONS, World
@@ -211,11 +219,7 @@ class GoalDDQN:
 
     def _refresh_numpy(self) -> None:
         if self._numpy_version != self.version:
-            self._numpy_layers = [
-                (m.weight.detach().cpu().numpy().T.copy(), m.bias.detach().cpu().numpy().copy())
-                for m in self.q
-                if isinstance(m, nn.Linear)
-            ]
+            self._numpy_layers = numpy_layers(self.q)
             self._numpy_version = self.version
             self._rows.clear()
 

@@ -78,6 +78,16 @@ def mlp(n_in: int, hidden: tuple[int, ...], n_out: int) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+def numpy_layers(module: nn.Module) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Copies of a module's ``nn.Linear`` layers, in order, as ``numpy_forward`` takes them:
+    ``(weight transposed, bias)``."""
+    return [
+        (m.weight.detach().cpu().numpy().T.copy(), m.bias.detach().cpu().numpy().copy())
+        for m in module.modules()
+        if isinstance(m, nn.Linear)
+    ]
+
+
 def numpy_forward(layers: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarray:
     """An MLP's forward pass on numpy copies of its ``(weight, bias)`` layers (ReLU between them):
     a handful of samples costs microseconds, where a torch call costs its fixed overhead."""

@@ -24,6 +24,7 @@ from subgoal.learners.networks import (
     EnsembleMLP,
     mlp,
     numpy_forward,
+    numpy_layers,
     on_device,
     pose_features,
     validate_learner,
@@ -306,12 +307,9 @@ class GoalSAC:
             return t.detach().cpu().numpy().copy()
 
         self._numpy_critics = [(copy(w), copy(b)) for w, b in zip(self.critics.weights, self.critics.biases)]
-        trunk = [(copy(m.weight.T), copy(m.bias)) for m in self.actor.trunk.modules() if isinstance(m, nn.Linear)]
-        heads = (self.actor.mu, self.actor.log_std)
-        self._numpy_actor = [
-            *trunk,
-            (np.concatenate([copy(h.weight.T) for h in heads], axis=1), np.concatenate([copy(h.bias) for h in heads])),
-        ]
+        [(mu_w, mu_b)], [(log_std_w, log_std_b)] = numpy_layers(self.actor.mu), numpy_layers(self.actor.log_std)
+        heads = (np.concatenate([mu_w, log_std_w], axis=1), np.concatenate([mu_b, log_std_b]))
+        self._numpy_actor = [*numpy_layers(self.actor.trunk), heads]
         self._numpy_key = self.gradient_steps
 
     @torch.no_grad()
