@@ -5,7 +5,7 @@
 Trains for a warm-up, then times ``--episodes`` training episodes with each part
 measured separately: the episode itself (acting, proposals, low runs), the
 end-of-episode relabelling (vicinity, Monte-Carlo tuples, hindsight), the
-low-level DDQN updates and the high-level SAC updates. Prints ms per episode,
+low level's updates (DDQN; SAC on a continuous world) and the high-level SAC updates. Prints ms per episode,
 the share of each part and the implied seconds per 1000 episodes (evaluations
 excluded; they add about 1 ms per training episode). Then the floor of the updates: their
 multiply-adds counted from the networks' shapes, at the float32 rate of a 2048² product measured
@@ -42,13 +42,13 @@ def sac_step_flops(high) -> tuple[float, float]:
     return 2 * batch * critics * 3, 2 * batch * (3 * actor + 2 * critics + 3 * v)
 
 
-def update_flops(algo) -> tuple[float, float]:
-    """FLOPs of one episode's updates, (low, high): the low DDQN's steps (``step_flops``) and the
-    high SAC's critic steps with a policy step every ``policy_every``."""
-    low, high = algo.learners.low, algo.learners.high
-    critic_step, policy_step = sac_step_flops(high)
-    n = high.cfg.updates_per_episode
-    return low.cfg.updates_per_episode * step_flops(low), n * critic_step + n / high.cfg.policy_every * policy_step
+def low_step_flops(low) -> float:
+    """FLOPs of one gradient step of the low level: the grid worlds' DDQN (``step_flops``) or the
+    continuous worlds' SAC (critics: target, forward, backward and the actor's pass with its input
+    gradient; actor: two forwards and a backward, as ``point_maze_speed.py`` counts it)."""
+    if hasattr(low, "q"):
+        return step_flops(low)
+    return 2 * low.cfg.batch_size * (6 * macs(low.sac.critics) + 4 * macs(low.sac.actor))
 
 
 def run_flops(algo) -> tuple[float, float]:
@@ -58,7 +58,8 @@ def run_flops(algo) -> tuple[float, float]:
     low, high = algo.learners.low, algo.learners.high
     critic_step, policy_step = sac_step_flops(high)
     policy_steps = -(-high.gradient_steps // high.cfg.policy_every)  # the first of every policy_every
-    return low.gradient_steps * step_flops(low), high.gradient_steps * critic_step + policy_steps * policy_step
+    low_steps = low.gradient_steps if hasattr(low, "q") else low.sac.gradient_steps
+    return low_steps * low_step_flops(low), high.gradient_steps * critic_step + policy_steps * policy_step
 
 
 def timed(table: dict, name: str, fn):
@@ -127,9 +128,11 @@ def main() -> None:
     algo.runner.run = timed(parts, "episode (acting, proposals, low runs)", algo.runner.run)
     learners.store = timed(parts, "relabelling (Monte Carlo, HER)", learners.store)
     algo.proposer.observe = timed(parts, "proposer's memory (vicinity, allowed goals)", algo.proposer.observe)
-    learners.low.update_async = timed(parts, "low DDQN updates (5 x batch 256)", learners.low.update_async)
+    low_kind = "DDQN" if hasattr(learners.low, "q") else "continuous SAC"
+    learners.low.update_async = timed(parts, f"low {low_kind} updates", learners.low.update_async)
     learners.high.update = timed(parts, "high SAC updates (5 critic, actor/V per policy_every)", learners.high.update)
     steps = 0
+    flops_before = run_flops(algo)
     tic = time.perf_counter()
     for ep in range(args.warmup, args.warmup + args.episodes):
         steps += algo.train_episode(ep).steps
@@ -147,7 +150,7 @@ def main() -> None:
         print(f"  {100 * seconds / total:5.1f}%  {1000 * seconds / args.episodes:6.2f} ms  {name}")
     rest = total - sum(parts.values())
     print(f"  {100 * rest / total:5.1f}%  {1000 * rest / args.episodes:6.2f} ms  other")
-    low_flops, high_flops = update_flops(algo)
+    low_flops, high_flops = ((after - before) / args.episodes for after, before in zip(run_flops(algo), flops_before))
     rate = matmul_gflops() * 1e9
     floor = 1000 * (low_flops + high_flops) / rate
     print(

@@ -26,7 +26,7 @@ for run in runs/*/*/ runs/studies/*/trials/*/; do
   rm -rf "$staging"
   mkdir -p "$staging"
   cp "$run"/config.yaml "$run"/metrics.csv "$run"/test*.json "$staging"/
-  for extra in adopted.json diagnostics.csv; do
+  for extra in adopted.json diagnostics.csv options.json; do
     if [ -f "$run/$extra" ]; then cp "$run/$extra" "$staging"/; fi
   done
   mv -T "$staging" "$dest"

@@ -37,3 +37,17 @@ def test_a_chosen_option_of_a_row_was_chosen_on_validation_draws(record):
     choice = json.loads(record.read_text())
     assert choice["chosen_on"] == "validation" and choice["candidates"]
     assert {Path(t["run"]).name for t in choice["test"]} <= set(ARCHIVED)
+
+
+SWEPT = sorted(p.parent.name for p in (PEERS / "trials").glob("*/options.json"))
+
+
+@pytest.mark.parametrize("name", SWEPT)
+def test_an_archived_options_sweep_tried_exactly_the_study_s_candidates_on_both_streams(name):
+    study = load_study_dir(PEERS)
+    trial = next(t for t in study.trials if t.name == name)
+    sweep = json.loads((PEERS / "trials" / name / "options.json").read_text())
+    assert [c["options"] for c in sweep["candidates"]] == list(trial.choose)
+    for c in sweep["candidates"]:
+        assert c["validation"]["stream"] == "validation" and "stream" not in c["test"]
+        assert c["validation"]["seed"] == c["test"]["seed"] == trial.seed

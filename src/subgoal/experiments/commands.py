@@ -271,6 +271,7 @@ def _study_status(study, out: Path, only: list[str] | None) -> int:
     for s in states:
         if s["state"] == "finished":
             detail = f"test success {s['success']:.3f}" + (", adopted" if s["adopted"] else "")
+            detail += SWEEP_NOTES.get(s["sweep"], "")
         elif s["state"] == "failed":
             detail = s["error"]
         elif s["state"] == "not started":
@@ -298,6 +299,10 @@ def _study_status(study, out: Path, only: list[str] | None) -> int:
 
 
 STATES = ("finished", "running", "interrupted", "failed", "not started")
+SWEEP_NOTES = {
+    "due": "; its options sweep is due (the next study run makes it)",
+    "lost": "; its options sweep was never made and its checkpoint is gone (retrain it to make one)",
+}
 
 
 # The thesis's main comparison; RCRL's successes use manual positioning, so it keeps a study and report of its own.

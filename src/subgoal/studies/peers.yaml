@@ -8,7 +8,8 @@ description: >-
   original); the others' are poses. HierQ checkpoints every 5,000 episodes: its tables are
   hundreds of megabytes in the larger worlds. Beside the worlds the options were chosen on, three
   no option was chosen on: FourRooms 15x15 slipping a quarter of its actions, one Spiral and one
-  RoomGrid.
+  RoomGrid. LRGP's trials also sweep the general options of the goal-stack hierarchies after
+  training, and the report adds LRGP with the combination chosen on validation draws.
 algos: [rcvl, lrgp, sorb, hierq, hierq@three-levels, ddqn-her]
 algo_set:
   lrgp: {agent.goal_mode: pose}
@@ -26,3 +27,10 @@ envs:
 seeds: 3
 episodes: 25000
 set: {protocol.test_at: [10000]}
+choose:
+  lrgp:
+    agent.test_budget_factor: [1, 2]
+    agent.shortcut: [never, test]
+    agent.retry_stuck: [false, true]
+    agent.retry_loops: [false, true]
+    agent.low_break_loops: [false, true]

@@ -52,6 +52,7 @@ def study_report(study_dir: Path) -> str:
     study_dir = Path(study_dir)
     study = load_study_dir(study_dir)
     by_condition, failed, missing = finished_trials(study_dir, study)
+    chosen = chosen_trials(study_dir, by_condition)
     results = [r for rows in by_condition.values() for _, r in rows]
     runs = {t.name: read_metrics(trial_dir(study_dir, t)) for rows in by_condition.values() for t, _ in rows}
     adopted = {
@@ -62,10 +63,12 @@ def study_report(study_dir: Path) -> str:
     }
     differing = _configuration_differences(study_dir, by_condition)
     lines = _header(study_dir, study, results)
-    lines += _condition_table(study_dir, study, by_condition, runs, adopted, differing)
+    rows = {**by_condition, **chosen}  # a chosen row: the condition's trials, tested with the options chosen
+    lines += _condition_table(study_dir, study, rows, runs, adopted, differing)
+    lines += _chosen_note(chosen)
     lines += _differences_note(differing)
-    lines += _planner_table(by_condition)
-    lines += _comparisons_by_world(by_condition, runs)
+    lines += _planner_table(rows)
+    lines += _comparisons_by_world(rows, runs)
     lines += _claims_section(study_dir, study, by_condition, runs)
     lines += _figure(study_dir, by_condition, runs)
     lines += _adopted_note(adopted)
@@ -94,6 +97,44 @@ def finished_trials(study_dir: Path, study: Study):
         else:
             missing.append(trial)
     return by_condition, failed, missing
+
+
+CHOSEN = " chosen: "  # between a condition and the options of its chosen row
+
+
+def chosen_trials(study_dir: Path, by_condition) -> dict[str, list]:
+    """For each condition whose every finished trial holds an options sweep (the study's ``choose``):
+    its trials with the tests of the options chosen on their validation figures, keyed by the
+    condition and the options that differ from those the trials ran with."""
+    from subgoal.experiments.config import dotted_get
+    from subgoal.experiments.studies.choose import SWEEP_FILE, choose_from_sweeps
+
+    out = {}
+    for condition, rows in by_condition.items():
+        trials = [t for t, _ in rows]
+        folders = [trial_dir(study_dir, t) for t in trials]
+        if not trials[0].choose or not all((f / SWEEP_FILE).is_file() for f in folders):
+            continue
+        record = choose_from_sweeps(folders, [read_json(f / SWEEP_FILE) for f in folders])
+        ran = trials[0].config()
+        changed = {k: v for k, v in record["chosen"].items() if dotted_get(ran, k) != v}
+        options = ", ".join(f"{k.removeprefix('agent.')}={v}" for k, v in changed.items()) or "as trained"
+        tests = [{k: v for k, v in test.items() if k != "run"} for test in record["test"]]
+        out[f"{condition}{CHOSEN}{options}"] = list(zip(trials, tests))
+    return out
+
+
+def _chosen_note(chosen) -> list[str]:
+    if not chosen:
+        return []
+    return [
+        "",
+        f"A row '…{CHOSEN.rstrip()} OPTIONS' is its condition's trials tested with the test-time options chosen on "
+        "validation draws (tasks that leave out the test's): each trial validated and tested every combination "
+        "of the study's `choose` options after training (its options.json); the combination with the best mean "
+        "validation success over the seeds was chosen (ties: the shorter paths, then the first listed), reading "
+        "no test; OPTIONS names those that differ from the trials' own.",
+    ]
 
 
 def _header(study_dir: Path, study: Study, results: list[dict]) -> list[str]:

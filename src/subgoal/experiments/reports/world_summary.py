@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from subgoal.errors import UsageError
-from subgoal.experiments.reports.study_report import finished_trials, grid_point, load_study_dir
+from subgoal.experiments.reports.study_report import chosen_trials, finished_trials, grid_point, load_study_dir
 from subgoal.experiments.studies.claims import LEVEL, MARGINS, Claim, difference_interval, judge
 
 METRIC = "test_success"
@@ -90,6 +90,12 @@ def world_summary(study_dir: Path, reference: str = "rcvl") -> str:
     for rows in by_condition.values():
         for trial, test in rows:
             tests[(trial.env, _column(study, trial))].append(test)
+    for rows in chosen_trials(Path(study_dir), by_condition).values():
+        for trial, test in rows:
+            column = f"{_column(study, trial)}, options chosen"
+            if column not in columns:
+                columns.insert(columns.index(_column(study, trial)) + 1, column)
+            tests[(trial.env, column)].append(test)
     lines = [
         f"| world | {' | '.join(columns)} | does a rival match or beat {reference}? |",
         "|---" * (len(columns) + 2) + "|",
@@ -102,7 +108,14 @@ def world_summary(study_dir: Path, reference: str = "rcvl") -> str:
     lines += [
         "",
         "Each cell: mean test success over the finished seeds (their number in brackets) and, where it is 0.5 or "
-        "more, the mean steps over the optimum (on a continuous world, over its lower bound); – not finished. The "
+        "more, the mean steps over the optimum (on a continuous world, over its lower bound); – not finished. "
+        + (
+            "'options chosen': the same trials tested with the test-time options chosen on validation draws (the "
+            "study's table names them). "
+            if any(c.endswith(", options chosen") for c in columns)
+            else ""
+        )
+        + "The "
         f"last column judges {reference} against each rival on test success: ahead (behind) where Welch's "
         f"one-sided test at level {LEVEL} shows it higher (lower), matched where the equivalence test within "
         f"±{MARGINS[METRIC]} (the noise measured between trainings of one configuration in FourRooms) holds, otherwise "

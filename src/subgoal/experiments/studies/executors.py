@@ -45,6 +45,29 @@ def agent_differences(run_dir: Path, config) -> list[str]:
     ]
 
 
+def sweep_state(path: Path, trial: Trial) -> str | None:
+    """The trial's options sweep (its study's ``choose``): None when it has none to make, ``done``,
+    ``due`` (its final checkpoint is at hand) or ``lost`` (finished, and its checkpoint is gone: a
+    trial archived without it, or adopted)."""
+    from subgoal.experiments.runs.checkpoint import latest_checkpoint
+    from subgoal.experiments.studies.choose import SWEEP_FILE
+
+    if not trial.choose:
+        return None
+    if (path / SWEEP_FILE).is_file():
+        return "done"
+    if not (path / "test.json").is_file() or latest_checkpoint(path / "checkpoints") is not None:
+        return "due"
+    return "lost"
+
+
+def _sweep(path: Path, trial: Trial) -> None:
+    from subgoal.experiments.files import atomic_write_json
+    from subgoal.experiments.studies.choose import SWEEP_FILE, sweep_run
+
+    atomic_write_json(path / SWEEP_FILE, sweep_run(path, list(trial.choose)))
+
+
 def foreign_run(run_dir: Path, trial: Trial) -> str | None:
     """Why a trial's directory holds a run that is not this trial's, or None. A finished run must be
     of the trial's algorithm, world and seed (the report marks one trained under older defaults); an
@@ -94,6 +117,7 @@ def trial_state(study_dir: Path, trial: Trial) -> dict:
             "episode": episodes,
             "success": test.get("success_rate"),
             "adopted": adopted,
+            "sweep": sweep_state(path, trial),
         }
     if (path / "metrics.csv").is_file():
         rows = read_metric_rows(path / "metrics.csv", numeric=("episode", "env_steps"))
@@ -116,11 +140,14 @@ def run_trial(spec: dict, out: str) -> dict:
     from subgoal.experiments.studies.spec import Trial
 
     torch.set_num_threads(1)
-    trial = Trial(**{**spec, "point": tuple(tuple(p) for p in spec["point"])})
+    trial = Trial(**{**spec, "point": tuple(tuple(p) for p in spec["point"]), "choose": tuple(spec["choose"])})
     path = Path(out)
     try:
         if (path / "test.json").is_file():
-            return {"name": trial.name, "status": "skipped"}
+            if sweep_state(path, trial) != "due":
+                return {"name": trial.name, "status": "skipped"}
+            _sweep(path, trial)
+            return {"name": trial.name, "status": "swept"}
         if is_run_dir(path):
             trainer = Trainer.resume(path, quiet=True)
             status = "resumed"
@@ -128,6 +155,8 @@ def run_trial(spec: dict, out: str) -> dict:
             trainer = Trainer.create(trial.config(), path, quiet=True)
             status = "finished"
         trainer.train()
+        if trial.choose:
+            _sweep(path, trial)
         (path / "error.txt").unlink(missing_ok=True)
         return {"name": trial.name, "status": status}
     except RunBusyError as exc:  # another live process trains it: leave its directory alone
@@ -155,7 +184,7 @@ def run_trials(
         path = trial_dir(study_dir, trial)
         if foreign := foreign_run(path, trial):
             done.append({"name": trial.name, "status": "failed", "error": foreign})
-        elif (path / "test.json").is_file():
+        elif (path / "test.json").is_file() and sweep_state(path, trial) != "due":
             done.append({"name": trial.name, "status": "skipped"})
         else:
             pending.append((asdict(trial), str(path)))

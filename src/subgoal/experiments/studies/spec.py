@@ -20,6 +20,10 @@ A study file::
     thesis: {...}                      # optional, the thesis's figures for the report
     conclusion: "..."                  # optional, the thesis's stated conclusion, quoted in the report
     claims: [...]                      # optional, that conclusion as checks with verdicts (claims.py)
+    choose: {lrgp: {agent.retry_stuck: [false, true]}}
+                                       # optional, per algorithm: test-time options whose every combination
+                                       # each trial validates and tests after training (choose.py); the
+                                       # report adds the condition with the combination chosen on validation
 
 Everything is checked (keys, algorithms, worlds, every trial's configuration)
 before anything runs.
@@ -29,14 +33,16 @@ from __future__ import annotations
 
 import itertools
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from subgoal.algorithms.options import test_time_options
 from subgoal.errors import UsageError
-from subgoal.experiments.config import TrainConfig, dotted_to_nested, load_yaml
+from subgoal.experiments.config import TrainConfig, apply, dotted_to_nested, load_yaml
+from subgoal.experiments.studies.choose import combinations
 from subgoal.experiments.studies.claims import parse_claims
 
 STUDY_KEYS = {
@@ -55,6 +61,7 @@ STUDY_KEYS = {
     "thesis",
     "conclusion",
     "claims",
+    "choose",
 }
 
 
@@ -76,6 +83,7 @@ class Trial:
     episodes: int | None
     overrides: dict = field(hash=False)
     point: tuple = ()  # ((dotted key, value), ...) of the grid
+    choose: tuple = field(default=(), hash=False)  # the test-time candidates to sweep: dotted key -> value each
 
     @property
     def condition(self) -> str:
@@ -155,6 +163,7 @@ def parse_study(spec: dict, source: str = "study") -> Study:
             + (f"; {bad!r} is none of them ({', '.join(conditions)})" if bad else "")
         )
     claims = parse_claims(spec.get("claims"), conditions, source)
+    trials = _with_choices(spec, source, algos, trials)
     return Study(spec["name"], spec.get("description", ""), trials, thesis, spec, claims)
 
 
@@ -274,6 +283,45 @@ def _expand(spec: dict, source: str, algos: list[str], envs: list[str], points: 
     return trials
 
 
+def _with_choices(spec: dict, source: str, algos: list[str], trials: list[Trial]) -> list[Trial]:
+    """The trials, each with the candidates of its algorithm's entry in ``choose`` (checked: test-time
+    options of that algorithm, every combination a valid configuration)."""
+    choose = spec.get("choose") or {}
+    if not isinstance(choose, dict):
+        raise UsageError(f"{source}: 'choose' must map algorithms to options and their values")
+    out = []
+    for entry, options in choose.items():
+        if entry not in algos:
+            raise UsageError(f"{source}: choose.{entry}: no such algorithm in the study ({', '.join(algos)})")
+        if not isinstance(options, dict) or not options or not all(isinstance(v, list) and v for v in options.values()):
+            raise UsageError(f"{source}: choose.{entry} must map test-time options to non-empty lists of values")
+    by_entry = {}
+    for trial in trials:
+        entry = next((e for e in (f"{trial.algo}@{trial.preset}", trial.algo) if e in choose), None)
+        if entry is None:
+            out.append(trial)
+            continue
+        if entry not in by_entry:
+            allowed = test_time_options(trial.config().agent)
+            for key in choose[entry]:
+                if not key.startswith("agent.") or key.removeprefix("agent.") not in allowed:
+                    raise UsageError(
+                        f"{source}: choose.{entry}: {key} is no test-time option of {trial.algo} "
+                        f"(those: {', '.join('agent.' + k for k in allowed)})"
+                    )
+            candidates = combinations([[(k, v) for v in values] for k, values in choose[entry].items()])
+            for candidate in candidates:  # as a trained run takes them (Trainer.set_test_options)
+                cfg = trial.config()
+                try:
+                    apply(cfg, dotted_to_nested(candidate))
+                    cfg.validate()
+                except (UsageError, ValueError) as exc:
+                    raise UsageError(f"{source}: choose.{entry}: {exc}") from None
+            by_entry[entry] = tuple(candidates)
+        out.append(replace(trial, choose=by_entry[entry]))
+    return out
+
+
 def _refuse_colliding_names(trials: list[Trial], source: str) -> None:
     """Trial names are folders: two trials of one name would share one run (the second never trained,
     the report counting one run twice)."""
@@ -306,8 +354,9 @@ def bundled_studies() -> list[str]:
     return sorted(p.stem for p in folder.glob("*.yaml"))
 
 
-# Keys that only word the report: a study directory may be resumed under a file that words them anew.
-REPORT_KEYS = {"description", "thesis", "conclusion", "claims"}
+# Keys that change no trial's training (they word the report, or add a sweep after it): a study
+# directory may be resumed under a file that sets them anew.
+REPORT_KEYS = {"description", "thesis", "conclusion", "claims", "choose"}
 
 
 def same_trials(spec: dict, other: dict) -> bool:
