@@ -272,7 +272,9 @@ def _comparisons_by_world(by_condition, runs) -> list[str]:
         if len(names) < 2:
             continue
         names = sorted(names)
-        lines += _equal_interaction(runs, by_condition, world, names)
+        trained = [n for n in names if CHOSEN not in n]  # a chosen row's evaluations are its condition's
+        if len(trained) > 1:
+            lines += _equal_interaction(runs, by_condition, world, trained)
         probs = improvement_probabilities({c: [r["success_rate"] for _, r in by_condition[c]] for c in names})
         seeds = min(len(by_condition[c]) for c in names)
         caveat = (
