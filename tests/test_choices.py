@@ -60,7 +60,7 @@ def test_a_study_sweeps_its_trials_and_reports_the_option_chosen_on_validation(t
     equal = report.split("at equal interaction")[1].split("\n\n")[1]  # its table: a chosen row trained nothing
     assert "chosen" not in equal and equal.count("\n| ") == 2  # below its header: the two trained conditions
     header, _, row = world_summary(out, reference="lrgp").splitlines()[:3]
-    assert header.startswith("| world | lrgp | lrgp, options chosen | ddqn-her |")
+    assert header.startswith("| world | lrgp | lrgp (options chosen) | ddqn-her |")
     chosen_success = sum(t["success_rate"] for t in record["test"]) / 2
     assert row.split(" | ")[2].startswith(f"{chosen_success:.3f}")
 

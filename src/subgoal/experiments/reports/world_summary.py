@@ -92,7 +92,7 @@ def world_summary(study_dir: Path, reference: str = "rcvl") -> str:
             tests[(trial.env, _column(study, trial))].append(test)
     for rows in chosen_trials(Path(study_dir), by_condition).values():
         for trial, test in rows:
-            column = f"{_column(study, trial)}, options chosen"
+            column = f"{_column(study, trial)} (options chosen)"
             if column not in columns:
                 columns.insert(columns.index(_column(study, trial)) + 1, column)
             tests[(trial.env, column)].append(test)
@@ -110,9 +110,9 @@ def world_summary(study_dir: Path, reference: str = "rcvl") -> str:
         "Each cell: mean test success over the finished seeds (their number in brackets) and, where it is 0.5 or "
         "more, the mean steps over the optimum (on a continuous world, over its lower bound); – not finished. "
         + (
-            "'options chosen': the same trials tested with the test-time options chosen on validation draws (the "
+            "'(options chosen)': the same trials tested with the test-time options chosen on validation draws (the "
             "study's table names them). "
-            if any(c.endswith(", options chosen") for c in columns)
+            if any(c.endswith(" (options chosen)") for c in columns)
             else ""
         )
         + "The "

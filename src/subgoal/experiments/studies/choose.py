@@ -11,7 +11,8 @@ Two ways to get there, one rule:
 - ``sweep_run`` then ``choose_from_sweeps``: each run, while its checkpoint exists, validates *and*
   tests every candidate into a sweep record kept beside its test (a study does this for the
   algorithms of its ``choose`` key); the choice is made later from the archived records, reading
-  their validation figures only, once every seed of the condition has one. A checkpoint is never
+  their validation figures only, over the condition's finished seeds (a report makes it anew as
+  seeds finish; each row says how many it rests on). A checkpoint is never
   archived, so this is how a choice survives the machine its runs trained on.
 """
 
