@@ -98,7 +98,7 @@ def test_a_sweep_may_be_added_to_a_finished_study_and_bad_candidates_are_refused
     assert main(["study", str(swept), "--out", str(out)]) == 0
     assert (out / "trials" / "lrgp-Empty-5x5-s0" / SWEEP_FILE).is_file()
     for choose_key, message in (
-        ({"lrgp": {"agent.low.lr": [0.1]}}, "agent.low.lr is no test-time option of lrgp"),
+        ({"lrgp": {"agent.low.lr": [0.1]}}, "choose.lrgp: only the test-time options of lrgp change a trained agent"),
         ({"sorb": CANDIDATES}, "choose.sorb: no such algorithm in the study"),
         ({"lrgp": {"agent.shortcut": ["sometimes"]}}, "shortcut must be one of"),
         ({"lrgp": {"agent.retry_stuck": []}}, "non-empty lists"),

@@ -205,6 +205,23 @@ def apply(obj, updates: dict, prefix: str = "") -> None:
             setattr(obj, key, _coerce(value, hints[key], full))
 
 
+def apply_test_options(cfg: TrainConfig, options: dict) -> None:
+    """Change a config's test-time decision options (nested: ``{"agent": {...}}``), checked as any
+    configuration; a key that is no test-time option of its algorithm is refused in one line."""
+    from subgoal.algorithms.options import test_time_options
+
+    agent = options.get("agent", {})
+    allowed = test_time_options(cfg.agent)
+    if set(options) - {"agent"} or not isinstance(agent, dict) or set(agent) - set(allowed):
+        names = ", ".join(f"agent.{k}" for k in allowed) or "none"
+        raise UsageError(f"only the test-time options of {cfg.algo} change a trained agent: {names}")
+    apply(cfg, options)
+    try:
+        cfg.validate()
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def dotted_get(cfg: Any, dotted: str) -> Any:
     """The value of a dotted key (``agent.low.gamma``) of a config, or None where it has no such key."""
     node = cfg

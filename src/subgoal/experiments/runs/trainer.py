@@ -27,7 +27,7 @@ from threadpoolctl import threadpool_limits
 
 from subgoal.algorithms import build_algorithm
 from subgoal.errors import CheckpointError, TrainingDiverged, UsageError
-from subgoal.experiments.config import TrainConfig, apply, check_seed, save_yaml
+from subgoal.experiments.config import TrainConfig, apply_test_options, check_seed, save_yaml
 from subgoal.experiments.files import (
     append_text,
     atomic_write_bytes,
@@ -359,20 +359,9 @@ class Trainer:
             self.release()  # this trainer writes no more, whether it finished or was stopped
 
     def set_test_options(self, options: dict) -> None:
-        """Change test-time decision options of the loaded agent (nested: ``{"agent": {...}}``); any
-        other key is refused in one line. Training is untouched: only how the agent acts."""
-        from subgoal.algorithms.options import test_time_options
-
-        agent = options.get("agent", {})
-        allowed = test_time_options(self.cfg.agent)
-        if set(options) - {"agent"} or not isinstance(agent, dict) or set(agent) - set(allowed):
-            names = ", ".join(f"agent.{k}" for k in allowed) or "none"
-            raise UsageError(f"only the test-time options of {self.cfg.algo} change a trained agent: {names}")
-        apply(self.cfg, options)
-        try:
-            self.cfg.validate()
-        except ValueError as exc:
-            raise UsageError(str(exc)) from None
+        """Change test-time decision options of the loaded agent (``apply_test_options``). Training
+        is untouched: only how the agent acts."""
+        apply_test_options(self.cfg, options)
 
     def _budget_spent(self) -> bool:
         budget = self.cfg.protocol.max_env_steps

@@ -39,9 +39,8 @@ from typing import Any
 
 import yaml
 
-from subgoal.algorithms.options import test_time_options
 from subgoal.errors import UsageError
-from subgoal.experiments.config import TrainConfig, apply, dotted_to_nested, load_yaml
+from subgoal.experiments.config import TrainConfig, apply_test_options, dotted_to_nested, load_yaml
 from subgoal.experiments.studies.choose import combinations
 from subgoal.experiments.studies.claims import parse_claims
 
@@ -289,33 +288,23 @@ def _with_choices(spec: dict, source: str, algos: list[str], trials: list[Trial]
     choose = spec.get("choose") or {}
     if not isinstance(choose, dict):
         raise UsageError(f"{source}: 'choose' must map algorithms to options and their values")
-    out = []
     for entry, options in choose.items():
         if entry not in algos:
             raise UsageError(f"{source}: choose.{entry}: no such algorithm in the study ({', '.join(algos)})")
         if not isinstance(options, dict) or not options or not all(isinstance(v, list) and v for v in options.values()):
             raise UsageError(f"{source}: choose.{entry} must map test-time options to non-empty lists of values")
-    by_entry = {}
+    by_entry, out = {}, []
     for trial in trials:
         entry = next((e for e in (f"{trial.algo}@{trial.preset}", trial.algo) if e in choose), None)
         if entry is None:
             out.append(trial)
             continue
         if entry not in by_entry:
-            allowed = test_time_options(trial.config().agent)
-            for key in choose[entry]:
-                if not key.startswith("agent.") or key.removeprefix("agent.") not in allowed:
-                    raise UsageError(
-                        f"{source}: choose.{entry}: {key} is no test-time option of {trial.algo} "
-                        f"(those: {', '.join('agent.' + k for k in allowed)})"
-                    )
             candidates = combinations([[(k, v) for v in values] for k, values in choose[entry].items()])
-            for candidate in candidates:  # as a trained run takes them (Trainer.set_test_options)
-                cfg = trial.config()
+            for candidate in candidates:  # as a trained run takes them
                 try:
-                    apply(cfg, dotted_to_nested(candidate))
-                    cfg.validate()
-                except (UsageError, ValueError) as exc:
+                    apply_test_options(trial.config(), dotted_to_nested(candidate))
+                except UsageError as exc:
                     raise UsageError(f"{source}: choose.{entry}: {exc}") from None
             by_entry[entry] = tuple(candidates)
         out.append(replace(trial, choose=by_entry[entry]))
