@@ -31,7 +31,7 @@ RUNS: dict[str, tuple[str, str, int, str | None, dict]] = {
     "lrgp-pose": ("lrgp", "FourRooms-5x5", 100, "pose", {}),
     "rcrl": ("rcrl", "FourRooms-5x5", 100, None, {}),
     "rcrl-levelled": ("rcrl", "FourRooms-5x5", 100, "levelled", {}),
-    "rcvl": ("rcvl", "FourRooms-5x5", 100, None, {}),
+    "rcvl": ("rcvl", "FourRooms-5x5", 100, None, {"agent.low.lr": 3e-4, "agent.high.lr": 3e-4}),
     "rcvl-thesis-variants": (
         "rcvl",
         "FourRooms-5x5",

@@ -30,6 +30,15 @@ def test_explain_lists_every_key_with_its_flags(capsys):
     assert "experimental" in out
 
 
+def test_a_default_an_algorithm_sets_on_a_shared_learner_names_the_algorithm_as_its_source():
+    rcvl = {i.key: i for i in key_infos(resolve_config("rcvl", env="FourRooms-15x15"))}
+    assert rcvl["agent.low.lr"].value == 1e-3 and rcvl["agent.low.lr"].source == "ours: RCVLConfig.low"
+    assert rcvl["agent.high.policy_every"].source == "ours: RCVLConfig.high"
+    assert rcvl["agent.low.tau"].source == "thesis Table A.3"  # a default RCVL leaves as the learner's
+    lrgp = {i.key: i for i in key_infos(resolve_config("lrgp", env="FourRooms-15x15"))}
+    assert lrgp["agent.low.lr"].value == 3e-4 and lrgp["agent.low.lr"].source == "thesis Table A.3"
+
+
 def test_print_config_hides_rejected_levers_at_their_defaults(capsys):
     assert main(["train", "--algo", "rcvl", "--print-config"]) == 0
     shown = yaml.safe_load(capsys.readouterr().out)

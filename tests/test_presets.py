@@ -203,3 +203,13 @@ def test_preset_is_its_source_key_by_key(algo, preset):
     assert sorted(resolved) == sorted(expected), "a key without a source line here, or a line for no key"
     wrong = {k: (resolved[k], expected[k]) for k in expected if resolved[k] != expected[k]}
     assert not wrong, f"preset {preset} of {algo}: (resolved, source) differ: {wrong}"
+
+
+def test_rcvl_learns_faster_than_the_tables_on_grids_only():
+    def rates(preset: str, env: str) -> tuple[float, float]:
+        agent = resolve_config("rcvl", preset=preset, env=env).agent
+        return agent.low.lr, agent.high.lr
+
+    assert rates("default", "FourRooms-15x15") == (1e-3, 1e-3)  # docs/fidelity.md, "Learning rate"
+    assert rates("default", "PointMaze_Medium-v3") == (3e-4, 3e-4)  # measured on grids only
+    assert resolve_config("lrgp", env="FourRooms-15x15").agent.low.lr == 3e-4

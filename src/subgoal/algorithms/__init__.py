@@ -51,6 +51,8 @@ _FLAT_ORIGINAL = {
 # The algorithms' own options add their thesis values (``option(paper=...)``) to both.
 _HIER_THESIS = {
     "agent.high.policy_every": 1,
+    "agent.low.lr": 3e-4,
+    "agent.high.lr": 3e-4,
     "agent.low.hidden": [128, 128, 128, 128],
     "agent.low.encoding": "raw",
     "agent.high.encoding": "raw",
@@ -58,6 +60,8 @@ _HIER_THESIS = {
 }
 _HIER_ORIGINAL = {
     "agent.high.policy_every": 1,
+    "agent.low.lr": 3e-4,
+    "agent.high.lr": 3e-4,
     "agent.low.hidden": [256, 256],
     "agent.low.encoding": "raw",
     "agent.high.encoding": "raw",

@@ -27,7 +27,7 @@ from subgoal.hierarchy.learners import HierarchyLearners
 from subgoal.hierarchy.low_run import LowLevel, LowLog
 from subgoal.hierarchy.memory_paths import MemoryPaths
 from subgoal.hierarchy.vicinity import VicinityMemory
-from subgoal.learners.ddqn import GoalDDQN
+from subgoal.learners.ddqn import DDQNConfig, GoalDDQN
 from subgoal.learners.sac import GoalSAC, SACConfig
 from subgoal.worlds.core import N_DIRS, World
 
@@ -117,13 +117,19 @@ class RCVLConfig(HierarchyConfig):
         subgoal_match: ``"cell"`` by default, by measurement (docs/fidelity.md, "When a subgoal is reached"): a
             subgoal counts as reached on its cell, whatever the direction. ``--preset thesis``
             and ``--preset original`` keep exact poses.
-        high: As Table A.4, but the actor and value networks take one gradient step per
-            episode instead of five (``policy_every=5``): RCVL consults the actor only for an
-            empty vicinity, and those steps were most of the training time (docs/fidelity.md,
-            "Actor/V updates in RCVL"). ``--preset thesis`` and ``--preset original`` step them with every critic step.
+        low: As Table A.3, but learning at 1e-3 (Table A.3: 3e-4): on FourRooms-15x15 it halved
+            the episodes to a 0.97 evaluation, and on three other worlds it kept test success
+            and path lengths (docs/fidelity.md, "Learning rate"). ``--preset thesis`` and
+            ``--preset original`` learn at 3e-4, as does a continuous world.
+        high: As Table A.4, but learning at 1e-3 as ``low``, and the actor and value networks
+            take one gradient step per episode instead of five (``policy_every=5``): RCVL
+            consults the actor only for an empty vicinity, and those steps were most of the
+            training time (docs/fidelity.md, "Actor/V updates in RCVL"). ``--preset thesis`` and
+            ``--preset original`` step them with every critic step.
     """
 
-    high: SACConfig = field(default_factory=lambda: SACConfig(policy_every=5))
+    low: DDQNConfig = field(default_factory=lambda: DDQNConfig(lr=1e-3))
+    high: SACConfig = field(default_factory=lambda: SACConfig(policy_every=5, lr=1e-3))
     subgoal_match: SubgoalMatch = option("cell", legacy="pose", paper="pose")
     shortcut: DecisionMode = option("test", test_time=True, legacy="never", paper="never")
     retry_stuck: bool = option(True, test_time=True, legacy=False, paper=False)
@@ -288,6 +294,12 @@ class RCVL(HierarchicalAgent):
         four sections after it). Measured on FourRooms-31x31 and braided
         21x21 mazes; the margin chosen on held-out draws."""
         return {**super().sized_defaults(k), **LONG_WORLD}
+
+    @classmethod
+    def continuous_defaults(cls) -> dict[str, Any]:
+        """A continuous world keeps Tables A.3-A.4's learning rate, 3e-4: the faster default was
+        measured on grids only."""
+        return {**super().continuous_defaults(), "agent.low.lr": 3e-4, "agent.high.lr": 3e-4}
 
     def __init__(self, world: World, cfg: RCVLConfig, seed: int):
         targets = functools.partial(value_estimated_targets, which=cfg.candidate_q) if cfg.value_estimation else None

@@ -100,12 +100,22 @@ def idle_sections(cfg: TrainConfig) -> set[str]:
     return {"agent.low"} if is_point_maze(cfg.env) else {"agent.low_continuous"}
 
 
+def defaults_set_by_owner(field: dataclasses.Field, cls: type) -> frozenset[str]:
+    """The fields of a nested configuration whose defaults its enclosing field's factory changes."""
+    if field.default_factory is dataclasses.MISSING:
+        return frozenset()
+    given, own = field.default_factory(), cls()
+    return frozenset(f.name for f in dataclasses.fields(cls) if getattr(given, f.name) != getattr(own, f.name))
+
+
 def key_infos(cfg: TrainConfig) -> list[KeyInfo]:
     """Every key of a resolved configuration, in the order of ``--print-config``."""
     infos: list[KeyInfo] = []
     idle = idle_sections(cfg)
 
-    def walk(obj: Any, prefix: str) -> None:
+    def walk(obj: Any, prefix: str, owned: frozenset[str] = frozenset(), owner: str = "") -> None:
+        """``owned``: the fields whose default the enclosing configuration ``owner`` sets itself
+        (RCVL's ``low=DDQNConfig(lr=1e-3)``): their own class's docstring does not say where it comes from."""
         docs = field_docs(type(obj))
         for f in dataclasses.fields(obj):
             value = getattr(obj, f.name)
@@ -113,7 +123,7 @@ def key_infos(cfg: TrainConfig) -> list[KeyInfo]:
             if key in idle:
                 continue
             if dataclasses.is_dataclass(value):
-                walk(value, f"{key}.")
+                walk(value, f"{key}.", defaults_set_by_owner(f, type(value)), f"{type(obj).__name__}.{f.name}")
                 continue
             text = docs.get(f.name, "")
             infos.append(
@@ -121,7 +131,7 @@ def key_infos(cfg: TrainConfig) -> list[KeyInfo]:
                     key=key,
                     value=to_dict(value),
                     meaning=one_line(text) if text else "(undocumented)",
-                    source=source_of(text),
+                    source=f"ours: {owner}" if f.name in owned else source_of(text),
                     test_time=bool(f.metadata.get("test_time")),
                     experimental=bool(f.metadata.get("experimental")),
                 )

@@ -1,11 +1,12 @@
 name: learning-rate
-description: 'RCVL''s defaults with both levels'' learning rate at 1e-3 (agent.low.lr
-  and agent.high.lr, 3e-4 by default), the candidate that halved the episodes to a
-  0.97 evaluation on FourRooms-15x15 (benchmarks/episodes_to_bar.py, validation seeds
-  10 and 11), checked unchanged on three other worlds before any default changes:
+description: 'RCVL with both levels'' learning rate at 1e-3 (agent.low.lr and agent.high.lr,
+  3e-4 in Tables A.3-A.4), the candidate that halved the episodes to a 0.97 evaluation
+  on FourRooms-15x15 (benchmarks/episodes_to_bar.py, validation seeds 10 and 11),
+  checked unchanged on three other worlds before it became RCVL''s default on grids:
   Empty-15x15, FourRooms-31x31 and NineRooms-23x23 (their sized defaults), the same
   validation seeds, which no reported row uses, 25k episodes, the protocol of the
-  main comparison. Judged against the defaults'' seed spread on those worlds.'
+  main comparison. Judged against the seed spread of the same defaults learning at
+  3e-4 on those worlds.'
 algos:
 - rcvl
 envs:

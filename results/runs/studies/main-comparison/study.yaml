@@ -8,7 +8,8 @@ description: "The thesis's comparison (\xA75.4, Tables 5.4 and 5.5): DDQN, DDQN+
   \ are not comparable. RCVL decides as the thesis does (no shortcuts through the\
   \ goal stack, stack cells allowed, a stuck greedy run fails, the best candidate\
   \ by Q): the archived trials ran before those options existed; RCVL with them is\
-  \ the study rcvl-improved."
+  \ the study rcvl-improved. RCVL learns at Table A.3-A.4's 3e-4 on both levels (agent.low.lr,\
+  \ agent.high.lr; the default is 1e-3)."
 algos:
 - ddqn
 - ddqn-her
@@ -22,6 +23,8 @@ algo_set:
     agent.exclude_stack: false
     agent.retry_stuck: false
     agent.step_tiebreak: never
+    agent.low.lr: 0.0003
+    agent.high.lr: 0.0003
 envs:
 - Empty-15x15
 - FourRooms-15x15

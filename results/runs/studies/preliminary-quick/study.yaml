@@ -1,13 +1,17 @@
 name: preliminary-quick
 description: Does preliminary acquisition with 5,000 samples lift RCVL's success at
   5k episodes (thesis Fig. 5.8c)? FourRooms 15x15, 0 vs 5,000 samples, 2 seeds, 5,000
-  training episodes.
+  training episodes. RCVL learns at Table A.3-A.4's 3e-4 on both levels (agent.low.lr,
+  agent.high.lr; the default is 1e-3).
 algos:
 - rcvl
 envs:
 - FourRooms-15x15
 seeds: 2
 episodes: 5000
+set:
+  agent.low.lr: 0.0003
+  agent.high.lr: 0.0003
 grid:
   agent.preliminary.samples:
   - 0

@@ -10,6 +10,8 @@ seeds: 2
 episodes: 3000
 set:
   protocol.test_episodes: 200
+  agent.low.lr: 0.0003
+  agent.high.lr: 0.0003
 grid:
   agent.subgoal_match:
   - pose
