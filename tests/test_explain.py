@@ -35,6 +35,8 @@ def test_a_default_an_algorithm_sets_on_a_shared_learner_names_the_algorithm_as_
     assert rcvl["agent.low.lr"].value == 1e-3 and rcvl["agent.low.lr"].source == "ours: RCVLConfig.low"
     assert rcvl["agent.high.policy_every"].source == "ours: RCVLConfig.high"
     assert rcvl["agent.low.tau"].source == "thesis Table A.3"  # a default RCVL leaves as the learner's
+    thesis = {i.key: i for i in key_infos(resolve_config("rcvl", preset="thesis", env="FourRooms-15x15"))}
+    assert thesis["agent.low.lr"].value == 3e-4 and thesis["agent.low.lr"].source == "thesis Table A.3"
     lrgp = {i.key: i for i in key_infos(resolve_config("lrgp", env="FourRooms-15x15"))}
     assert lrgp["agent.low.lr"].value == 3e-4 and lrgp["agent.low.lr"].source == "thesis Table A.3"
 

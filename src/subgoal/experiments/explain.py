@@ -100,12 +100,17 @@ def idle_sections(cfg: TrainConfig) -> set[str]:
     return {"agent.low"} if is_point_maze(cfg.env) else {"agent.low_continuous"}
 
 
-def defaults_set_by_owner(field: dataclasses.Field, cls: type) -> frozenset[str]:
-    """The fields of a nested configuration whose defaults its enclosing field's factory changes."""
+def defaults_set_by_owner(field: dataclasses.Field, cls: type) -> dict[str, Any]:
+    """The fields of a nested configuration whose defaults its enclosing field's factory changes,
+    with the enclosing configuration's values."""
     if field.default_factory is dataclasses.MISSING:
-        return frozenset()
+        return {}
     given, own = field.default_factory(), cls()
-    return frozenset(f.name for f in dataclasses.fields(cls) if getattr(given, f.name) != getattr(own, f.name))
+    return {
+        f.name: getattr(given, f.name)
+        for f in dataclasses.fields(cls)
+        if getattr(given, f.name) != getattr(own, f.name)
+    }
 
 
 def key_infos(cfg: TrainConfig) -> list[KeyInfo]:
@@ -113,9 +118,11 @@ def key_infos(cfg: TrainConfig) -> list[KeyInfo]:
     infos: list[KeyInfo] = []
     idle = idle_sections(cfg)
 
-    def walk(obj: Any, prefix: str, owned: frozenset[str] = frozenset(), owner: str = "") -> None:
+    def walk(obj: Any, prefix: str, owned: dict[str, Any] | None = None, owner: str = "") -> None:
         """``owned``: the fields whose default the enclosing configuration ``owner`` sets itself
-        (RCVL's ``low=DDQNConfig(lr=1e-3)``): their own class's docstring does not say where it comes from."""
+        (RCVL's ``low=DDQNConfig(lr=1e-3)``): at that value their own class's docstring does not
+        say where it comes from (a preset's other value does not come from ``owner``)."""
+        owned = owned or {}
         docs = field_docs(type(obj))
         for f in dataclasses.fields(obj):
             value = getattr(obj, f.name)
@@ -131,7 +138,7 @@ def key_infos(cfg: TrainConfig) -> list[KeyInfo]:
                     key=key,
                     value=to_dict(value),
                     meaning=one_line(text) if text else "(undocumented)",
-                    source=f"ours: {owner}" if f.name in owned else source_of(text),
+                    source=f"ours: {owner}" if f.name in owned and value == owned[f.name] else source_of(text),
                     test_time=bool(f.metadata.get("test_time")),
                     experimental=bool(f.metadata.get("experimental")),
                 )
