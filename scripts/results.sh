@@ -99,7 +99,7 @@ if wanted main-comparison; then
   echo
   provenance
   study_section results/runs/studies/main-comparison
-  echo "## RCVL three ways: as the thesis, the thesis's decisions with our training, our defaults learning at 3e-4"
+  echo "## RCVL as the thesis, with the thesis's decisions and our training, and with our defaults"
   echo
   echo "The same protocol (25k episodes, 50 × 50 evaluations, a 1000-episode test); the rows differ only in"
   echo "the keys named (\`subgoal train --algo rcvl --explain\` shows every key)."
@@ -112,22 +112,28 @@ if wanted main-comparison; then
   echo "  and at test time \`agent.shortcut: test\`, \`agent.retry_stuck: true\`, \`agent.step_tiebreak: test\`"
   echo "  (FourRooms: \`test-step-tiebreak.json\`, a test of the trained agents with the option; Empty: \`test.json\`),"
   echo "  both levels learning at Tables A.3-A.4's 3e-4 where RCVL's default on grids is 1e-3 (\`agent.low.lr\`, \`agent.high.lr\`)."
+  rows=("rcvl-thesis:test.json:As the thesis" "main-comparison:test.json:The thesis's decisions, our training"
+        "rcvl-improved:TIEBREAK:Our defaults learning at 3e-4")
+  if [ -d results/runs/studies/rcvl-defaults/trials ]; then
+    echo "- **Our defaults** (\`subgoal study rcvl-defaults\`): the row above learning at 1e-3, RCVL's default on grids."
+    rows+=("rcvl-defaults:test.json:Our defaults")
+  fi
   echo
   for world in FourRooms-15x15 Empty-15x15; do
     tiebreak=test.json
     [ "$world" = FourRooms-15x15 ] && tiebreak=test-step-tiebreak.json
-    for row in "rcvl-thesis:test.json:As the thesis" \
-               "main-comparison:test.json:The thesis's decisions, our training" \
-               "rcvl-improved:$tiebreak:Our defaults learning at 3e-4"; do
+    for row in "${rows[@]}"; do
       study=${row%%:*}; rest=${row#*:}; file=${rest%%:*}; label=${rest#*:}
+      [ "$file" = TIEBREAK ] && file=$tiebreak
+      compgen -G "results/runs/studies/$study/trials/rcvl-$world-s*" > /dev/null || continue
       echo "$world, $label:"
       echo
       runs_table results/runs/studies/$study/trials/rcvl-$world-s* --test-file "$file"
       echo
     done
   done
-  for name in rcvl-thesis rcvl-improved rcrl; do
-    study_section results/runs/studies/$name
+  for name in rcvl-thesis rcvl-improved rcvl-defaults rcrl; do
+    [ -f results/runs/studies/$name/study.yaml ] && study_section results/runs/studies/$name
   done
   echo "## The decision options at test time, on trained checkpoints"
   echo
@@ -281,7 +287,7 @@ if wanted development; then
   echo
   for study in results/runs/studies/*/; do
     name=$(basename "$study")
-    case " main-comparison rcvl-thesis rcvl-improved rcrl scale scale-51 peers continuous $THESIS_STUDIES " in
+    case " main-comparison rcvl-thesis rcvl-improved rcvl-defaults rcrl scale scale-51 peers continuous $THESIS_STUDIES " in
       *" $name "*) continue ;;
     esac
     [ -f "$study/study.yaml" ] && study_section "${study%/}"

@@ -88,6 +88,21 @@ def test_every_bundled_study_parses():
         assert study.trials and study.name == name
 
 
+def test_rcvl_defaults_differs_from_rcvl_improved_only_in_the_learning_rates():
+    from subgoal.experiments.config import to_dict
+
+    def agents(name):
+        return {t.name: to_dict(t.config().agent) for t in load_study(name).trials}
+
+    improved, defaults = agents("rcvl-improved"), agents("rcvl-defaults")
+    assert improved.keys() == defaults.keys()
+    for name, agent in defaults.items():
+        assert agent["low"]["lr"] == agent["high"]["lr"] == 1e-3
+        for level in ("low", "high"):
+            agent[level]["lr"] = 3e-4
+        assert agent == improved[name], name
+
+
 THESIS_STUDIES = {  # thesis chapter 5's development studies and searches: (section, trials)
     # trials: three seeds a condition, five for those of the fifth-seed list
     "symmetry": ("§5.2.1", 10),

@@ -3,7 +3,7 @@ description: >-
   The main comparison at a scale that finishes in about a quarter of an hour on 2 cores:
   FourRooms 15x15 only, 3,000 episodes, 2 seeds, a 200-episode final test, the same 3-D goals
   for every algorithm (LRGP's 3-D variant). It shows the ranking early in training, not the
-  thesis's final figures. RCVL learns at Table A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3).
+  thesis's final figures. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3).
 algos: [ddqn, ddqn-her, lrgp, rcvl]
 algo_set:
   lrgp: {agent.goal_mode: pose}

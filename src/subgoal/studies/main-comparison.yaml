@@ -8,7 +8,7 @@ description: >-
   manual positioning and are not comparable. RCVL decides as the thesis does (no shortcuts
   through the goal stack, stack cells allowed, a stuck greedy run fails, the best candidate by
   Q): the archived trials ran before those options existed; RCVL with them is the study
-  rcvl-improved. RCVL learns at Table A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3).
+  rcvl-improved. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3).
 algos: [ddqn, ddqn-her, lrgp, rcvl]
 algo_set:
   lrgp: {agent.goal_mode: pose}

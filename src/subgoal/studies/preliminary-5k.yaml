@@ -3,7 +3,7 @@ description: >-
   Does preliminary acquisition with 5,000 samples lift RCVL's success at 5k episodes (thesis
   Fig. 5.8c)? FourRooms 15x15, 0 vs 5,000 samples, today's defaults, 5 seeds, 5,000 training
   episodes and a 1000-episode test. preliminary-quick asked the same with 2 seeds and the
-  defaults of its day (exact-pose subgoals, no stack-cell exclusion). RCVL learns at Table A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3).
+  defaults of its day (exact-pose subgoals, no stack-cell exclusion). RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3).
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 5

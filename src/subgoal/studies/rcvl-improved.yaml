@@ -7,7 +7,7 @@ description: >-
   episodes, 5 seeds, the protocol of the main comparison (50 greedy evaluation episodes every
   50, a 1000-episode test). Its trials differ from the main comparison's RCVL trials only in
   those four options. The FourRooms trials ran before agent.step_tiebreak existed: their
-  test.json is without it, test-step-tiebreak.json with it. RCVL learns at Table A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3).
+  test.json is without it, test-step-tiebreak.json with it. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3).
 algos: [rcvl]
 envs: [FourRooms-15x15, Empty-15x15]
 seeds: 5

@@ -6,7 +6,7 @@ description: 'The high level''s cost at FourRooms-31x31, RCVL with the defaults 
   (benchmarks/path_excess.py: plan / optimal 1.082, steps / plan 1.003), which a cost
   in runs does not see within a run''s four steps. The `runs` arm is the `scale` study''s
   31x31 trials, tested at 10k (adopt them: `--adopt` with their directories). RCVL
-  learns at Table A.3-A.4''s 3e-4 on both levels (agent.low.lr, agent.high.lr; the
+  learns at Tables A.3-A.4''s 3e-4 on both levels (agent.low.lr, agent.high.lr; the
   default is 1e-3).'
 algos:
 - rcvl

@@ -2,7 +2,7 @@ name: main-comparison-quick
 description: 'The main comparison at a scale that finishes in about a quarter of an
   hour on 2 cores: FourRooms 15x15 only, 3,000 episodes, 2 seeds, a 200-episode final
   test, the same 3-D goals for every algorithm (LRGP''s 3-D variant). It shows the
-  ranking early in training, not the thesis''s final figures. RCVL learns at Table
+  ranking early in training, not the thesis''s final figures. RCVL learns at Tables
   A.3-A.4''s 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3).'
 algos:
 - ddqn

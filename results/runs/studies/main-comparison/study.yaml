@@ -8,7 +8,7 @@ description: "The thesis's comparison (\xA75.4, Tables 5.4 and 5.5): DDQN, DDQN+
   \ are not comparable. RCVL decides as the thesis does (no shortcuts through the\
   \ goal stack, stack cells allowed, a stuck greedy run fails, the best candidate\
   \ by Q): the archived trials ran before those options existed; RCVL with them is\
-  \ the study rcvl-improved. RCVL learns at Table A.3-A.4's 3e-4 on both levels (agent.low.lr,\
+  \ the study rcvl-improved. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr,\
   \ agent.high.lr; the default is 1e-3)."
 algos:
 - ddqn

@@ -10,7 +10,7 @@ description: 'RCVL beside the peers a researcher would compare it with, on the s
   three no option was chosen on: FourRooms 15x15 slipping a quarter of its actions,
   one Spiral and one RoomGrid. LRGP''s trials also sweep the general options of the
   goal-stack hierarchies after training, and the report adds LRGP with the combination
-  chosen on validation draws. RCVL learns at Table A.3-A.4''s 3e-4 on both levels
+  chosen on validation draws. RCVL learns at Tables A.3-A.4''s 3e-4 on both levels
   (agent.low.lr, agent.high.lr; the default is 1e-3).'
 algos:
 - rcvl

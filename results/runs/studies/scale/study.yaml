@@ -4,7 +4,7 @@ description: 'Long horizons: RCVL, LRGP (3-D goals) and DDQN+HER in worlds beyon
   H_h and the step limit from the world''s longest path), 25k episodes, 3 seeds, the
   protocol of the main comparison (50 greedy evaluation episodes every 50, 1000-episode
   tests at 10k and 25k). FourRooms-51x51 has its own study, scale-51 (50k episodes).
-  RCVL learns at Table A.3-A.4''s 3e-4 on both levels (agent.low.lr, agent.high.lr;
+  RCVL learns at Tables A.3-A.4''s 3e-4 on both levels (agent.low.lr, agent.high.lr;
   the default is 1e-3).'
 algos:
 - rcvl

@@ -4,7 +4,7 @@ description: "RCVL with the value-estimation targets of \xA74.5.4 (a tuple's tar
   \ FourRooms 15x15, 3,000 episodes, 2 seeds, 200-episode test. The thesis reports\
   \ that the variant did not learn. (In the archived run the Monte-Carlo trials are\
   \ the subgoal-match study's cell trials, the same configuration and seeds.) RCVL\
-  \ learns at Table A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the\
+  \ learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the\
   \ default is 1e-3)."
 algos:
 - rcvl
