@@ -280,8 +280,8 @@ def _comparisons_by_world(by_condition, runs) -> list[str]:
         caveat = (
             ""
             if seeds >= MIN_SEEDS_FOR_INTERVAL
-            else f" (with {seeds} seed{'s' * (seeds != 1)} a condition, each probability compares a handful of runs: a tendency, "
-            "not a certainty)"
+            else f" (with {seeds} {'seed' if seeds == 1 else 'seeds'} a condition, each probability compares a handful "
+            "of runs: a tendency, not a certainty)"
         )
         lines += [
             "",
