@@ -112,19 +112,19 @@ if wanted main-comparison; then
   echo "  and at test time \`agent.shortcut: test\`, \`agent.retry_stuck: true\`, \`agent.step_tiebreak: test\`"
   echo "  (FourRooms: \`test-step-tiebreak.json\`, a test of the trained agents with the option; Empty: \`test.json\`),"
   echo "  both levels learning at Tables A.3-A.4's 3e-4 where RCVL's default on grids is 1e-3 (\`agent.low.lr\`, \`agent.high.lr\`)."
-  rows=("rcvl-thesis:test.json:As the thesis" "main-comparison:test.json:The thesis's decisions, our training"
-        "rcvl-improved:TIEBREAK:Our defaults learning at 3e-4")
   if [ -d results/runs/studies/rcvl-defaults/trials ]; then
     echo "- **Our defaults** (\`subgoal study rcvl-defaults\`): the row above learning at 1e-3, RCVL's default on grids."
-    rows+=("rcvl-defaults:test.json:Our defaults")
   fi
   echo
   for world in FourRooms-15x15 Empty-15x15; do
     tiebreak=test.json
     [ "$world" = FourRooms-15x15 ] && tiebreak=test-step-tiebreak.json
-    for row in "${rows[@]}"; do
+    for row in "rcvl-thesis:test.json:As the thesis" \
+               "main-comparison:test.json:The thesis's decisions, our training" \
+               "rcvl-improved:$tiebreak:Our defaults learning at 3e-4" \
+               "rcvl-defaults:test.json:Our defaults"; do
       study=${row%%:*}; rest=${row#*:}; file=${rest%%:*}; label=${rest#*:}
-      [ "$file" = TIEBREAK ] && file=$tiebreak
+      # a study with no trial of this world yet has no row
       compgen -G "results/runs/studies/$study/trials/rcvl-$world-s*" > /dev/null || continue
       echo "$world, $label:"
       echo
