@@ -88,19 +88,26 @@ def test_every_bundled_study_parses():
         assert study.trials and study.name == name
 
 
-def test_rcvl_defaults_differs_from_rcvl_improved_only_in_the_learning_rates():
+@pytest.mark.parametrize(
+    ("study", "reference", "changes"),
+    [  # a candidate's study and the study of what it is judged against: (level, key) -> (ours, theirs)
+        ("rcvl-defaults", "rcvl-improved", {("low", "lr"): (1e-3, 3e-4), ("high", "lr"): (1e-3, 3e-4)}),
+        ("high-updates", "learning-rate", {("high", "updates_per_episode"): (2, 5)}),
+    ],
+)
+def test_a_candidates_study_differs_from_its_reference_only_in_the_candidate(study, reference, changes):
     from subgoal.experiments.config import to_dict
 
     def agents(name):
         return {t.name: to_dict(t.config().agent) for t in load_study(name).trials}
 
-    improved, defaults = agents("rcvl-improved"), agents("rcvl-defaults")
-    assert improved.keys() == defaults.keys()
-    for name, agent in defaults.items():
-        assert agent["low"]["lr"] == agent["high"]["lr"] == 1e-3
-        for level in ("low", "high"):
-            agent[level]["lr"] = 3e-4
-        assert agent == improved[name], name
+    ours, theirs = agents(study), agents(reference)
+    assert ours.keys() == theirs.keys()
+    for name, agent in ours.items():
+        for (level, key), (value, reference_value) in changes.items():
+            assert (agent[level][key], theirs[name][level][key]) == (value, reference_value), name
+            agent[level][key] = reference_value
+        assert agent == theirs[name], name
 
 
 THESIS_STUDIES = {  # thesis chapter 5's development studies and searches: (section, trials)

@@ -7,7 +7,9 @@ from pathlib import Path
 
 
 def machine() -> str:
-    """One line naming the machine: CPU, cores, memory, Python and torch."""
+    """One line naming the machine: CPU and the vector instructions torch's kernels use on it (one
+    model name covers CPUs whose kernels, and so whose rounding and speed, differ), cores, memory,
+    Python and torch."""
     import os
 
     import torch
@@ -24,4 +26,5 @@ def machine() -> str:
         memory = f"{os.sysconf('SC_PAGE_SIZE') * os.sysconf('SC_PHYS_PAGES') / 2**30:.0f} GiB"
     except (ValueError, OSError, AttributeError):
         memory = "memory unknown"
+    cpu = f"{cpu} ({torch.backends.cpu.get_cpu_capability()})"
     return f"{cpu}, {os.cpu_count()} cores, {memory}, Python {platform.python_version()}, torch {torch.__version__}"
