@@ -68,7 +68,7 @@ if wanted index; then
   provenance
   echo "| page | what |"
   echo "|---|---|"
-  echo "| [Main comparison](main-comparison.md) | the thesis's Tables 5.4-5.5: DDQN, DDQN+HER, LRGP and RCVL in the Empty room and FourRooms 15x15; RCVL as the thesis, with our training, with our defaults learning at 3e-4; RCRL |"
+  echo "| [Main comparison](main-comparison.md) | the thesis's Tables 5.4-5.5: DDQN, DDQN+HER, LRGP and RCVL in the Empty room and FourRooms 15x15; RCVL as the thesis, with our training, with our defaults learning at 3e-4 with five high-level steps; RCRL |"
   echo "| [Long horizons](long-horizons.md) | FourRooms 31x31 and 51x51, NineRooms 23x23, braided 21x21 mazes, with the defaults sized to the world |"
   echo "| [Peers](peers.md) | SoRB and tabular HierQ with 2 and 3 levels beside RCVL, LRGP and DDQN+HER, world by world |"
   echo "| [Continuous navigation](continuous.md) | RCVL and LRGP on MuJoCo's PointMaze through the cell abstraction, against flat SAC+HER |"
@@ -80,7 +80,7 @@ if wanted index; then
   echo
   echo "\`subgoal study main-comparison\`: 25,000 episodes, 5 seeds for RCVL and 3 for the others; RCVL with the"
   echo "thesis's decisions and our training (see the [main comparison](main-comparison.md) for RCVL as the thesis"
-  echo "and with our defaults learning at 3e-4)."
+  echo "and with our defaults learning at 3e-4 with five high-level steps)."
   echo
   runs_table results/runs/studies/main-comparison/trials/*
   echo
@@ -108,12 +108,13 @@ if wanted main-comparison; then
   echo "- **The thesis's decisions, our training** (the main comparison's RCVL trials): \`--preset thesis\` but for"
   echo "  \`agent.subgoal_match: cell\`, \`agent.high.encoding: onehot\`, \`agent.high.policy_every: 5\`,"
   echo "  \`agent.candidate_q: min\` and \`agent.exclude_current_cell: true\`."
-  echo "- **Our defaults learning at 3e-4** (\`subgoal study rcvl-improved\`): the row above plus \`agent.exclude_stack: true\`,"
+  echo "- **Our defaults learning at 3e-4 with five high-level steps** (\`subgoal study rcvl-improved\`): the row above plus \`agent.exclude_stack: true\`,"
   echo "  and at test time \`agent.shortcut: test\`, \`agent.retry_stuck: true\`, \`agent.step_tiebreak: test\`"
   echo "  (FourRooms: \`test-step-tiebreak.json\`, a test of the trained agents with the option; Empty: \`test.json\`),"
-  echo "  both levels learning at Tables A.3-A.4's 3e-4 where RCVL's default on grids is 1e-3 (\`agent.low.lr\`, \`agent.high.lr\`)."
+  echo "  both levels learning at Tables A.3-A.4's 3e-4 where RCVL's default on grids is 1e-3 (\`agent.low.lr\`, \`agent.high.lr\`),"
+  echo "  the high level taking the original code's five critic steps an episode where the default takes two (\`agent.high.updates_per_episode\`)."
   if [ -d results/runs/studies/rcvl-defaults/trials ]; then
-    echo "- **Our defaults** (\`subgoal study rcvl-defaults\`): the row above learning at 1e-3, RCVL's default on grids."
+    echo "- **Our defaults** (\`subgoal study rcvl-defaults\`): the row above learning at 1e-3 with two high-level critic steps an episode, RCVL's defaults on grids."
   fi
   echo
   for world in FourRooms-15x15 Empty-15x15; do
@@ -121,7 +122,7 @@ if wanted main-comparison; then
     [ "$world" = FourRooms-15x15 ] && tiebreak=test-step-tiebreak.json
     for row in "rcvl-thesis:test.json:As the thesis" \
                "main-comparison:test.json:The thesis's decisions, our training" \
-               "rcvl-improved:$tiebreak:Our defaults learning at 3e-4" \
+               "rcvl-improved:$tiebreak:Our defaults learning at 3e-4 with five high-level steps" \
                "rcvl-defaults:test.json:Our defaults"; do
       study=${row%%:*}; rest=${row#*:}; file=${rest%%:*}; label=${rest#*:}
       # a study with no trial of this world yet has no row
@@ -140,7 +141,7 @@ if wanted main-comparison; then
   echo "The same trained agents tested again on the same 1000 draws with other decision options"
   echo "(\`subgoal eval RUN --set agent.KEY=VALUE --out RUN/FILE\`)."
   for spec in "main-comparison/trials/lrgp-*:test-shortcut-retry.json:LRGP (3-D goals, trained as the thesis), tested with \`agent.shortcut=test\` and \`agent.retry_stuck=true\`" \
-              "rcvl-improved/trials/rcvl-*:test-thesis-decisions.json:RCVL trained with our defaults learning at 3e-4, tested with the thesis's decisions (\`agent.shortcut=never\`, \`agent.exclude_stack=false\`, \`agent.retry_stuck=false\`)"; do
+              "rcvl-improved/trials/rcvl-*:test-thesis-decisions.json:RCVL trained with our defaults learning at 3e-4 with five high-level steps, tested with the thesis's decisions (\`agent.shortcut=never\`, \`agent.exclude_stack=false\`, \`agent.retry_stuck=false\`)"; do
     pattern=${spec%%:*}; rest=${spec#*:}; file=${rest%%:*}; text=${rest#*:}
     # shellcheck disable=SC2086
     found=$(tested_with "$file" results/runs/studies/$pattern)

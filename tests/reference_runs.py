@@ -31,7 +31,13 @@ RUNS: dict[str, tuple[str, str, int, str | None, dict]] = {
     "lrgp-pose": ("lrgp", "FourRooms-5x5", 100, "pose", {}),
     "rcrl": ("rcrl", "FourRooms-5x5", 100, None, {}),
     "rcrl-levelled": ("rcrl", "FourRooms-5x5", 100, "levelled", {}),
-    "rcvl": ("rcvl", "FourRooms-5x5", 100, None, {"agent.low.lr": 3e-4, "agent.high.lr": 3e-4}),
+    "rcvl": (
+        "rcvl",
+        "FourRooms-5x5",
+        100,
+        None,
+        {"agent.low.lr": 3e-4, "agent.high.lr": 3e-4, "agent.high.updates_per_episode": 5},
+    ),
     "rcvl-thesis-variants": (
         "rcvl",
         "FourRooms-5x5",

@@ -91,7 +91,11 @@ def test_every_bundled_study_parses():
 @pytest.mark.parametrize(
     ("study", "reference", "changes"),
     [  # a candidate's study and the study of what it is judged against: (level, key) -> (ours, theirs)
-        ("rcvl-defaults", "rcvl-improved", {("low", "lr"): (1e-3, 3e-4), ("high", "lr"): (1e-3, 3e-4)}),
+        (
+            "rcvl-defaults",
+            "rcvl-improved",
+            {("low", "lr"): (1e-3, 3e-4), ("high", "lr"): (1e-3, 3e-4), ("high", "updates_per_episode"): (2, 5)},
+        ),
         ("high-updates", "learning-rate", {("high", "updates_per_episode"): (2, 5)}),
     ],
 )

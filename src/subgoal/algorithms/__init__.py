@@ -50,6 +50,7 @@ _FLAT_ORIGINAL = {
 # original code's choices where they differ (docs/reference/original-code.md).
 # The algorithms' own options add their thesis values (``option(paper=...)``) to both.
 _HIER_THESIS = {
+    "agent.high.updates_per_episode": 5,
     "agent.high.policy_every": 1,
     "agent.low.lr": 3e-4,
     "agent.high.lr": 3e-4,
@@ -59,6 +60,7 @@ _HIER_THESIS = {
     "protocol.episodes": 50_000,
 }
 _HIER_ORIGINAL = {
+    "agent.high.updates_per_episode": 5,
     "agent.high.policy_every": 1,
     "agent.low.lr": 3e-4,
     "agent.high.lr": 3e-4,

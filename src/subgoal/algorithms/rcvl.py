@@ -121,15 +121,18 @@ class RCVLConfig(HierarchyConfig):
             the episodes to a 0.97 evaluation, and on three other worlds it kept test success
             and path lengths (docs/fidelity.md, "Learning rate"). ``--preset thesis`` and
             ``--preset original`` learn at 3e-4, as does a continuous world.
-        high: As Table A.4, but learning at 1e-3 as ``low``, and the actor and value networks
-            take one gradient step per episode instead of five (``policy_every=5``): RCVL
-            consults the actor only for an empty vicinity, and those steps were most of the
-            training time (docs/fidelity.md, "Actor/V updates in RCVL"). ``--preset thesis`` and
-            ``--preset original`` step them with every critic step.
+        high: As Table A.4, but learning at 1e-3 as ``low``; the critics take two gradient steps
+            after every episode instead of the original's five (``updates_per_episode=2``: on
+            FourRooms-15x15 as many episodes to a 0.97 evaluation, and on three other worlds the
+            same tests), and the actor and value networks one on every fifth critic step
+            (``policy_every=5``): RCVL consults the actor only for an empty vicinity
+            (docs/fidelity.md, "High-level gradient steps in RCVL"). ``--preset thesis``,
+            ``--preset original`` and a continuous world take five critic steps, ``--preset
+            thesis`` and ``--preset original`` step the actor with every one.
     """
 
     low: DDQNConfig = field(default_factory=lambda: DDQNConfig(lr=1e-3))
-    high: SACConfig = field(default_factory=lambda: SACConfig(policy_every=5, lr=1e-3))
+    high: SACConfig = field(default_factory=lambda: SACConfig(updates_per_episode=2, policy_every=5, lr=1e-3))
     subgoal_match: SubgoalMatch = option("cell", legacy="pose", paper="pose")
     shortcut: DecisionMode = option("test", test_time=True, legacy="never", paper="never")
     retry_stuck: bool = option(True, test_time=True, legacy=False, paper=False)
@@ -297,9 +300,14 @@ class RCVL(HierarchicalAgent):
 
     @classmethod
     def continuous_defaults(cls) -> dict[str, Any]:
-        """A continuous world keeps Tables A.3-A.4's learning rate, 3e-4: the faster default was
-        measured on grids only."""
-        return {**super().continuous_defaults(), "agent.low.lr": 3e-4, "agent.high.lr": 3e-4}
+        """A continuous world keeps Tables A.3-A.4's learning rate, 3e-4, and the original's five
+        high-level critic steps an episode: the grids' defaults were measured on grids only."""
+        return {
+            **super().continuous_defaults(),
+            "agent.low.lr": 3e-4,
+            "agent.high.lr": 3e-4,
+            "agent.high.updates_per_episode": 5,
+        }
 
     def __init__(self, world: World, cfg: RCVLConfig, seed: int):
         targets = functools.partial(value_estimated_targets, which=cfg.candidate_q) if cfg.value_estimation else None

@@ -51,7 +51,8 @@ class SACConfig:
         tau: Soft update of the target value network (0.005).
         buffer_size: Replay capacity (1e6).
         batch_size: Minibatch (256).
-        updates_per_episode: Critic gradient steps after every episode (5).
+        updates_per_episode: Critic gradient steps after every episode (the original code: 5; the
+            thesis gives no number).
         device: Where the networks live and learn (``cpu``, ``cuda``, ...).
         policy_every: Actor and value gradient steps happen on every ``policy_every``-th critic
             step (1: every step, SAC as the thesis). RCVL uses the actor only when a vicinity is

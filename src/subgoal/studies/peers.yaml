@@ -9,12 +9,12 @@ description: >-
   hundreds of megabytes in the larger worlds. Beside the worlds the options were chosen on, three
   no option was chosen on: FourRooms 15x15 slipping a quarter of its actions, one Spiral and one
   RoomGrid. LRGP's trials also sweep the general options of the goal-stack hierarchies after
-  training, and the report adds LRGP with the combination chosen on validation draws. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3).
+  training, and the report adds LRGP with the combination chosen on validation draws. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3), its high level taking the original code's five critic steps an episode (agent.high.updates_per_episode; the default is 2).
 algos: [rcvl, lrgp, sorb, hierq, hierq@three-levels, ddqn-her]
 algo_set:
   lrgp: {agent.goal_mode: pose}
   hierq: {protocol.checkpoint_every: 5000}
-  rcvl: {agent.low.lr: 0.0003, agent.high.lr: 0.0003}
+  rcvl: {agent.low.lr: 0.0003, agent.high.lr: 0.0003, agent.high.updates_per_episode: 5}
 envs:
   - FourRooms-15x15
   - FourRooms-31x31

@@ -7,7 +7,8 @@ description: 'The high level''s cost at FourRooms-31x31, RCVL with the defaults 
   in runs does not see within a run''s four steps. The `runs` arm is the `scale` study''s
   31x31 trials, tested at 10k (adopt them: `--adopt` with their directories). RCVL
   learns at Tables A.3-A.4''s 3e-4 on both levels (agent.low.lr, agent.high.lr; the
-  default is 1e-3).'
+  default is 1e-3), its high level taking the original code''s five critic steps an
+  episode (agent.high.updates_per_episode; the default is 2).'
 algos:
 - rcvl
 envs:
@@ -17,6 +18,7 @@ episodes: 10000
 set:
   agent.low.lr: 0.0003
   agent.high.lr: 0.0003
+  agent.high.updates_per_episode: 5
 grid:
   agent.high_reward:
   - runs

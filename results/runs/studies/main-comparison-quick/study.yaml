@@ -3,7 +3,9 @@ description: 'The main comparison at a scale that finishes in about a quarter of
   hour on 2 cores: FourRooms 15x15 only, 3,000 episodes, 2 seeds, a 200-episode final
   test, the same 3-D goals for every algorithm (LRGP''s 3-D variant). It shows the
   ranking early in training, not the thesis''s final figures. RCVL learns at Tables
-  A.3-A.4''s 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3).'
+  A.3-A.4''s 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3),
+  its high level taking the original code''s five critic steps an episode (agent.high.updates_per_episode;
+  the default is 2).'
 algos:
 - ddqn
 - ddqn-her
@@ -15,6 +17,7 @@ algo_set:
   rcvl:
     agent.low.lr: 0.0003
     agent.high.lr: 0.0003
+    agent.high.updates_per_episode: 5
 envs:
 - FourRooms-15x15
 seeds: 2

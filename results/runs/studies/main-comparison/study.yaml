@@ -9,7 +9,8 @@ description: "The thesis's comparison (\xA75.4, Tables 5.4 and 5.5): DDQN, DDQN+
   \ goal stack, stack cells allowed, a stuck greedy run fails, the best candidate\
   \ by Q): the archived trials ran before those options existed; RCVL with them is\
   \ the study rcvl-improved. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr,\
-  \ agent.high.lr; the default is 1e-3)."
+  \ agent.high.lr; the default is 1e-3), its high level taking the original code's\
+  \ five critic steps an episode (agent.high.updates_per_episode; the default is 2)."
 algos:
 - ddqn
 - ddqn-her
@@ -25,6 +26,7 @@ algo_set:
     agent.step_tiebreak: never
     agent.low.lr: 0.0003
     agent.high.lr: 0.0003
+    agent.high.updates_per_episode: 5
 envs:
 - Empty-15x15
 - FourRooms-15x15

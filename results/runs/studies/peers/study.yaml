@@ -11,7 +11,9 @@ description: 'RCVL beside the peers a researcher would compare it with, on the s
   one Spiral and one RoomGrid. LRGP''s trials also sweep the general options of the
   goal-stack hierarchies after training, and the report adds LRGP with the combination
   chosen on validation draws. RCVL learns at Tables A.3-A.4''s 3e-4 on both levels
-  (agent.low.lr, agent.high.lr; the default is 1e-3).'
+  (agent.low.lr, agent.high.lr; the default is 1e-3), its high level taking the original
+  code''s five critic steps an episode (agent.high.updates_per_episode; the default
+  is 2).'
 algos:
 - rcvl
 - lrgp
@@ -27,6 +29,7 @@ algo_set:
   rcvl:
     agent.low.lr: 0.0003
     agent.high.lr: 0.0003
+    agent.high.updates_per_episode: 5
 envs:
 - FourRooms-15x15
 - FourRooms-31x31

@@ -5,7 +5,8 @@ description: 'Long horizons: RCVL, LRGP (3-D goals) and DDQN+HER in worlds beyon
   protocol of the main comparison (50 greedy evaluation episodes every 50, 1000-episode
   tests at 10k and 25k). FourRooms-51x51 has its own study, scale-51 (50k episodes).
   RCVL learns at Tables A.3-A.4''s 3e-4 on both levels (agent.low.lr, agent.high.lr;
-  the default is 1e-3).'
+  the default is 1e-3), its high level taking the original code''s five critic steps
+  an episode (agent.high.updates_per_episode; the default is 2).'
 algos:
 - rcvl
 - lrgp
@@ -16,6 +17,7 @@ algo_set:
   rcvl:
     agent.low.lr: 0.0003
     agent.high.lr: 0.0003
+    agent.high.updates_per_episode: 5
 envs:
 - FourRooms-31x31
 - NineRooms-23x23

@@ -12,6 +12,7 @@ set:
   protocol.test_episodes: 200
   agent.low.lr: 0.0003
   agent.high.lr: 0.0003
+  agent.high.updates_per_episode: 5
 grid:
   agent.subgoal_match:
   - pose
