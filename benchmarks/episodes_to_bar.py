@@ -2,7 +2,7 @@
 algorithm: how a schedule (exploration, update rate, replay start) is chosen without a test.
 
     python benchmarks/episodes_to_bar.py [--algo rcvl] [--env FourRooms-15x15] [--seeds 10 11]
-        [--episodes 5000] [--bar 0.97] [--candidate NAME=KEY=VALUE,KEY=VALUE ...]
+        [--episodes 5000] [--bar 0.97] [--set KEY=VALUE ...] [--candidate NAME=KEY=VALUE,KEY=VALUE ...]
 
 Each candidate trains from scratch on each seed for ``--episodes`` (one process, the low level's
 steps in it) and is judged on its protocol evaluations (50 greedy episodes every 50 on the
@@ -10,7 +10,8 @@ evaluation stream, never the test's draws); the seeds should be ones no reported
 per candidate and seed: the episodes (and environment steps) to the first evaluation at or above
 0.9 and at or above the bar, the mean evaluation success over the last 1,000 episodes and the
 training wall-clock; then each candidate's median episodes to the bar. ``defaults`` (no override)
-is always the first candidate.
+is always the first candidate; ``--set`` changes the base every candidate starts from (a candidate's
+own keys win).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[10, 11])
     parser.add_argument("--episodes", type=int, default=5000)
     parser.add_argument("--bar", type=float, default=0.97)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="the base of every candidate")
     parser.add_argument("--candidate", action="append", default=[], metavar="NAME=KEY=VALUE,KEY=VALUE")
     args = parser.parse_args()
     candidates = {"defaults": []}
@@ -58,7 +60,9 @@ def main() -> None:
                     env=args.env,
                     seed=seed,
                     episodes=args.episodes,
-                    overrides=parse_set([*sets, "protocol.update_process=false", "protocol.test_episodes=10"]),
+                    overrides=parse_set(
+                        [*args.set, *sets, "protocol.update_process=false", "protocol.test_episodes=10"]
+                    ),
                 )
                 out = Path(tmp) / f"{name}-s{seed}"
                 Trainer.create(cfg, out, quiet=True).train()
