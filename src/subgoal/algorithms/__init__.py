@@ -47,26 +47,25 @@ _FLAT_ORIGINAL = {
 }
 
 # Hierarchies: the thesis protocol (Tables A.1-A.4 as written, 50k episodes), and the
-# original code's choices where they differ (docs/reference/original-code.md).
+# original code's choices where they differ (docs/reference/original-code.md); first the keys where
+# the two agree and our defaults do not.
 # The algorithms' own options add their thesis values (``option(paper=...)``) to both.
-_HIER_THESIS = {
+_HIER_PAPERS = {
     "agent.high.updates_per_episode": 5,
     "agent.high.policy_every": 1,
     "agent.low.lr": 3e-4,
     "agent.high.lr": 3e-4,
-    "agent.low.hidden": [128, 128, 128, 128],
     "agent.low.encoding": "raw",
     "agent.high.encoding": "raw",
+}
+_HIER_THESIS = {
+    **_HIER_PAPERS,
+    "agent.low.hidden": [128, 128, 128, 128],
     "protocol.episodes": 50_000,
 }
 _HIER_ORIGINAL = {
-    "agent.high.updates_per_episode": 5,
-    "agent.high.policy_every": 1,
-    "agent.low.lr": 3e-4,
-    "agent.high.lr": 3e-4,
+    **_HIER_PAPERS,
     "agent.low.hidden": [256, 256],
-    "agent.low.encoding": "raw",
-    "agent.high.encoding": "raw",
     "agent.her.terminal_on_success": False,
     "agent.mc_variant": "original",
 }
