@@ -152,6 +152,61 @@ def test_a_reply_still_owed_is_taken_before_the_next_request():
     algo.close()
 
 
+class _InterruptedPipe:
+    """The parent's end of the pipe, with Ctrl-C landing once in ``where``: before a request is
+    written (``send``) or just after a reply is read (``recv``)."""
+
+    def __init__(self, conn, where: str):
+        self._conn, self._where = conn, where
+
+    def send(self, message):
+        if self._where == "send":
+            self._where = ""
+            raise KeyboardInterrupt
+        self._conn.send(message)
+
+    def recv(self):
+        reply = self._conn.recv()
+        if self._where == "recv":
+            self._where = ""
+            raise KeyboardInterrupt
+        return reply
+
+    def close(self):
+        self._conn.close()
+
+
+@pytest.mark.parametrize("where", ["send", "recv"])
+def test_closing_after_an_interrupted_message_never_waits_for_a_reply(where):
+    """A request counted but never sent (or a reply read but not taken) is no reply to wait for:
+    closing the learner afterwards kills the child at once instead of blocking on the pipe."""
+    import threading
+
+    algo = _trained_rcvl(3)
+    algo.start_update_process(1)
+    runner = algo.learners.low._runner
+    runner._conn = _InterruptedPipe(runner._conn, where)
+    with pytest.raises(KeyboardInterrupt):
+        runner.optimizer_state()
+    said = []
+
+    def ask_again_then_close():  # in a thread: a receive that waits for ever must not hang the suite
+        try:
+            runner.optimizer_state()
+        except UpdateProcessError as error:
+            said.append(str(error))
+        algo.close()
+        said.append("closed")
+
+    after = threading.Thread(target=ask_again_then_close, daemon=True)
+    after.start()
+    after.join(timeout=30)
+    assert said == ["the update process was interrupted", "closed"]
+    assert not runner._process.is_alive()
+    with pytest.raises(UpdateProcessError):  # its optimiser state is lost, never silently reset
+        algo.learners.low.update()
+
+
 UNGUARDED_SCRIPT = """
 import subgoal
 protocol = {{"update_process": {update}, "eval_every": 25, "eval_episodes": 5, "test_episodes": 10}}

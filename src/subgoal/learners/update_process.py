@@ -61,7 +61,10 @@ class UpdateProcess:
             self._process.start()
         child_end.close()
         self._owed = 0  # replies the child sends or will send that were not yet read
-        self._torn = False  # a receive was interrupted (Ctrl-C): the pipe may hold half a message
+        # An interruption (Ctrl-C) while a message is in flight leaves the pipe in doubt: a request
+        # counted but never sent, half a reply, a reply read but not counted. Any of them would
+        # make the next receive wait for ever, so from then on every call fails at once instead.
+        self._torn = False
         # Sent after the start, not as the target's arguments: a failure to rebuild the steps in the
         # child is then the child's own error message, not a dead process.
         self._call("init", make_steps)
@@ -74,31 +77,35 @@ class UpdateProcess:
         return self._receive()
 
     def _request(self, message) -> None:
-        # owed from before the send: Ctrl-C anywhere from here to the end of the reply's receive
-        # leaves it owed, and ``close`` does not wait for a child that may be blocked sending it
+        self._check_whole()
+        # owed from before the send, so ``close`` never waits for a child that may be blocked
+        # sending the reply; in doubt until sent, and cleared only when nothing was cut short
+        self._torn = True
         self._owed += 1
-        self._send(message)
-
-    def _send(self, message) -> None:
         try:
             self._conn.send(message)
         except (BrokenPipeError, EOFError, OSError):
+            self._torn = False  # nothing in doubt: the child is gone, and every call says so
             raise UpdateProcessError(self._gone()) from None
+        self._torn = False
 
     def _receive(self):
-        if self._torn:
-            raise UpdateProcessError("the update process was interrupted")
+        self._check_whole()
+        self._torn = True
         try:
             status, value = self._conn.recv()
         except (EOFError, OSError):
+            self._torn = False
             raise UpdateProcessError(self._gone()) from None
-        except BaseException:
-            self._torn = True
-            raise
         self._owed -= 1
+        self._torn = False
         if status == "error":
             raise UpdateProcessError(f"the update process failed: {value}")
         return value
+
+    def _check_whole(self) -> None:
+        if self._torn:
+            raise UpdateProcessError("the update process was interrupted")
 
     def _gone(self) -> str:
         self._process.join(timeout=1)
