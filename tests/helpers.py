@@ -17,6 +17,8 @@ FAST = [
     "protocol.test_episodes=50",
     "--set",
     "protocol.checkpoint_every=25",
+    "--set",
+    "protocol.checkpoint_seconds=0",
     "--quiet",
 ]
 

@@ -64,6 +64,7 @@ def test_hierarchy_resume_matches_an_uninterrupted_run(tmp_path, algo, monkeypat
                 "eval_episodes": 20,
                 "test_episodes": 50,
                 "checkpoint_every": 25,
+                "checkpoint_seconds": 0,
             },
             **({"agent": {"preliminary": {"samples": 20}}} if algo == "rcvl" else {}),
         },

@@ -32,6 +32,7 @@ SMALL = [
     "agent.sac.learning_starts=300",
     "protocol.eval_every=20",
     "protocol.checkpoint_every=20",
+    "protocol.checkpoint_seconds=0",
     "protocol.eval_episodes=20",
     "protocol.test_episodes=100",
 ]

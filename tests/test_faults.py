@@ -106,7 +106,7 @@ def study_file(tmp_path: Path, episodes: int) -> Path:
     path.write_text(
         "name: tiny\nalgos: [ddqn-her]\nenvs: [Empty-5x5]\nseeds: 2\n"
         f"episodes: {episodes}\nset: {{protocol.eval_every: 25, protocol.eval_episodes: 20, "
-        "protocol.test_episodes: 50, protocol.checkpoint_every: 25}\n"
+        "protocol.test_episodes: 50, protocol.checkpoint_every: 25, protocol.checkpoint_seconds: 0}\n"
     )
     return path
 

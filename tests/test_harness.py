@@ -40,6 +40,7 @@ def test_config_resolution_order_and_saved_config(tmp_path):
         (["agent.epsilon.eps_max=2"], r"eps_max must lie in \[0, 1\]"),
         (["agent.q.hidden=12"], "must be a list"),
         (["protocol.eval_every=-5"], "eval_every must be positive"),
+        (["protocol.checkpoint_seconds=-1"], "checkpoint_seconds must be >= 0"),
     ],
 )
 def test_invalid_config_is_refused(sets, match):
@@ -99,6 +100,26 @@ def test_checkpoint_round_trip_restores_the_agent(tmp_path):
     saved = json.loads((run / "test.json").read_text())
     again = t1.final_test(write=False)  # the same protocol as the stored final test
     assert again["success_rate"] == saved["success_rate"] and again["mean_steps"] == saved["mean_steps"]
+
+
+@pytest.mark.parametrize("seconds,written", [(0, [25, 50, 75, 100]), (1e9, [100])])
+def test_a_due_checkpoint_waits_for_checkpoint_seconds(tmp_path, monkeypatch, seconds, written):
+    """Every checkpoint_every episodes one falls due, and is written once checkpoint_seconds have
+    passed since the last; the last episode always is. The run itself is the same either way."""
+    from subgoal.experiments.runs import trainer
+
+    episodes = []
+    real = trainer.save_checkpoint
+
+    def save(folder, episode, *args, **kwargs):
+        episodes.append(episode)
+        return real(folder, episode, *args, **kwargs)
+
+    monkeypatch.setattr(trainer, "save_checkpoint", save)
+    run = train(tmp_path, "r", episodes=100, extra=["--set", f"protocol.checkpoint_seconds={seconds}"])
+    assert episodes == written
+    reference = train(tmp_path, "reference", episodes=100)
+    assert metrics_without_wall(run) == metrics_without_wall(reference)
 
 
 def test_resume_after_sigkill_matches_an_uninterrupted_run(tmp_path):

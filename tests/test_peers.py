@@ -22,7 +22,12 @@ from subgoal.worlds.oracle import Oracle
 
 
 def _config(algo: str, env: str, episodes: int, *sets: str):
-    protocol = ["protocol.eval_every=50", "protocol.checkpoint_every=50", "protocol.test_episodes=200"]
+    protocol = [
+        "protocol.eval_every=50",
+        "protocol.checkpoint_every=50",
+        "protocol.checkpoint_seconds=0",
+        "protocol.test_episodes=200",
+    ]
     return resolve_config(algo, env=env, episodes=episodes, overrides=parse_set([*protocol, *sets]))
 
 

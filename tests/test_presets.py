@@ -20,6 +20,7 @@ PROTOCOL = {
     "protocol.eval_episodes": 50,  # OC n_episodes_test 50
     "protocol.test_episodes": 1000,  # T Tables 5.2, 5.4, 5.5: 1,000 test episodes
     "protocol.checkpoint_every": 50,  # ours: no effect on a run
+    "protocol.checkpoint_seconds": 60.0,  # ours: no effect on a run
     "protocol.test_at": [],  # ours: no effect on a run
     "protocol.max_episode_steps": None,  # T silent; OC the env's 4 (w + h) = 120
     "protocol.max_env_steps": 0,  # T counts episodes, no budget of environment steps

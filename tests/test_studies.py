@@ -32,6 +32,7 @@ TINY = {
         "protocol.eval_episodes": 10,
         "protocol.test_episodes": 20,
         "protocol.checkpoint_every": 25,
+        "protocol.checkpoint_seconds": 0,
     },
     "grid": {"agent.q.lr": [0.0003, 0.001]},
 }

@@ -32,6 +32,12 @@ class ProtocolConfig:
         eval_episodes: Greedy episodes per evaluation.
         test_episodes: Episodes of the final test.
         checkpoint_every: Episodes between checkpoints (a multiple of ``eval_every``).
+        checkpoint_seconds: Ours: a checkpoint that ``checkpoint_every`` makes due is written only
+            once this many seconds have passed since the last one (0: every one). A checkpoint
+            holds the replays, so fifty-episode checkpoints took 4% of a short RCVL run and one
+            of a 25k-episode run takes about 0.1 s (benchmarks/checkpoint_cost.py); a killed run
+            loses about a minute. The last episode and the end of a budget are always
+            checkpointed; no result depends on when.
         test_at: Episodes at which to run an extra full test, written to ``test-ep{N}.json``
             (one 50k run then gives the thesis's 25k and 50k figures).
         max_episode_steps: The world's step limit; null keeps 4 * (width + height), 120 at 15x15.
@@ -53,6 +59,7 @@ class ProtocolConfig:
     eval_episodes: int = 50
     test_episodes: int = 1000
     checkpoint_every: int = 50
+    checkpoint_seconds: float = 60.0
     test_at: tuple[int, ...] = ()
     max_episode_steps: int | None = None
     max_env_steps: int = 0
@@ -63,6 +70,8 @@ class ProtocolConfig:
         for name in ("episodes", "eval_every", "eval_episodes", "test_episodes", "checkpoint_every", "torch_threads"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"protocol.{name} must be positive, got {getattr(self, name)}")
+        if not self.checkpoint_seconds >= 0:
+            raise ValueError(f"protocol.checkpoint_seconds must be >= 0, got {self.checkpoint_seconds}")
         if self.checkpoint_every % self.eval_every:
             raise ValueError(
                 f"protocol.checkpoint_every ({self.checkpoint_every}) must be a multiple of "

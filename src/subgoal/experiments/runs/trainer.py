@@ -305,6 +305,7 @@ class Trainer:
                 "the run keeps its last finite checkpoint: try a smaller learning rate"
             )
         save_checkpoint(self.out / "checkpoints", self.episode, identity(self.cfg, self.world), state)
+        self._checkpointed = time.monotonic()
 
     # --- the loop ------------------------------------------------------------------
     def train(self, stop_when: Callable[[dict], bool] | None = None) -> dict:
@@ -322,6 +323,7 @@ class Trainer:
         bar = progress_bar(p.episodes, self.episode, self.cfg, self.quiet)
         if p.update_process:
             self.algo.start_update_process(p.torch_threads)
+        self._checkpointed = time.monotonic()  # what a kill now would lose is counted from here
         try:
             tic = time.perf_counter()
             if self.episode == 0:
@@ -345,7 +347,10 @@ class Trainer:
                         atomic_write_json(self.out / f"test-ep{self.episode}.json", interim)
                         stop = stop_when is not None and stop_when(interim)
                     last = self.episode == p.episodes or self._budget_spent()
-                    if self.episode % p.checkpoint_every == 0 or last or stop:
+                    due = self.episode % p.checkpoint_every == 0 and (
+                        time.monotonic() - self._checkpointed >= p.checkpoint_seconds
+                    )
+                    if due or last or stop:
                         self._checkpoint()
                     if stop:
                         return interim

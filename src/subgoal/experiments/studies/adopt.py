@@ -25,8 +25,10 @@ from subgoal.experiments.studies.spec import Trial
 
 
 def _comparable(cfg) -> dict:
-    """A configuration without the keys that do not change what the first N episodes do."""
-    return to_dict(replace(cfg, protocol=replace(cfg.protocol, episodes=0, test_at=[])))
+    """A configuration without the keys that do not change what the first N episodes do: the
+    horizon, the test points and when checkpoints were written."""
+    protocol = replace(cfg.protocol, episodes=0, test_at=[], checkpoint_every=0, checkpoint_seconds=0)
+    return to_dict(replace(cfg, protocol=protocol))
 
 
 def matching_trial(source: Path, trials: list[Trial]) -> tuple[Trial, Path]:
