@@ -4,22 +4,30 @@ tested on the very test draws of ``subgoal train`` (the same seed's starts and g
 success rule and step limit, the same lower bound on steps).
 
     python benchmarks/sb3_point_maze.py --env PointMaze_Medium-v3 --steps 1000000 --seed 0 [--test-episodes 1000]
+        [--out FILE]
+    python benchmarks/sb3_point_maze.py --table FOLDER
 
 SB3's defaults except the HER options named here ('future', 4 goals a transition: the HER paper's,
 and ours) and 1,000 random steps before learning (ours too). It trains on the environment's own
 reset distribution (random free cells, +-0.25 cells of noise), the distribution our draws follow.
-Prints one line of figures; the wall-clock is this process's, on this machine.
+Prints one line of figures, and with ``--out`` also writes them to FILE (the archive keeps them
+under results/runs/sb3); the wall-clock is this process's, on this machine. ``--table`` prints the
+results archived in FOLDER as a markdown table, each world's seeds and their mean, for the results
+pages.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
+from subgoal.experiments.files import atomic_write_json, read_json
 from subgoal.experiments.machine import machine
 from subgoal.experiments.runs.evaluation import final_test_draws
 from subgoal.worlds import resolve_layout
@@ -32,7 +40,12 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=100_000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--test-episodes", type=int, default=1000)
+    parser.add_argument("--out", type=Path, help="also write the figures to this JSON file")
+    parser.add_argument("--table", type=Path, metavar="FOLDER", help="print the archived results in FOLDER")
     args = parser.parse_args()
+    if args.table:
+        print_table(args.table)
+        return
 
     import torch
     from stable_baselines3 import SAC, HerReplayBuffer
@@ -86,6 +99,27 @@ def main() -> None:
         "machine": machine(),
     }
     print(json.dumps(result))
+    if args.out:
+        atomic_write_json(args.out, result)
+
+
+def print_table(folder: Path) -> None:
+    """The archived results of ``folder``: a row per world and seed, then each world's mean."""
+    results = sorted((read_json(p) for p in folder.glob("*.json")), key=lambda r: (r["env"], r["seed"]))
+    print("| world | seed | environment steps | test success | steps / bound (successes) | wall s | machine |")
+    print("|---|---|---|---|---|---|---|")
+    for env in sorted({r["env"] for r in results}):
+        rows = [r for r in results if r["env"] == env]
+        for r in rows:
+            ratio = r["steps_over_bound"]
+            ratio = "–" if ratio != ratio else f"{ratio:.2f}x"  # NaN: no episode succeeded
+            print(
+                f"| {env} | {r['seed']} | {r['env_steps']:,} | {r['success_rate']:.3f} | "
+                f"{ratio} | {r['wall_seconds']:.0f} | {r['machine']} |"
+            )
+        if len(rows) > 1:
+            success = statistics.mean(r["success_rate"] for r in rows)
+            print(f"| {env} | mean of {len(rows)} | | {success:.3f} | | | |")
 
 
 if __name__ == "__main__":

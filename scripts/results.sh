@@ -200,6 +200,16 @@ if wanted continuous; then
   echo "lists the rest; the archive's ANNOTATIONS.md says how each trial ran."
   echo
   glance_and_study results/runs/studies/continuous
+  if compgen -G "results/runs/sb3/*.json" > /dev/null; then
+    echo
+    echo "### Stable-Baselines3's SAC with HER, the external reference"
+    echo
+    echo "\`python benchmarks/sb3_point_maze.py --env ENV --steps 200000 --seed SEED --out results/runs/sb3/ENV-sSEED.json\`:"
+    echo "SB3's SAC and HerReplayBuffer ('future', 4 goals a transition) on the same maze, step limit and budget,"
+    echo "tested on the same seed's 1000 test draws with the same success rule and lower bound:"
+    echo
+    .venv/bin/python benchmarks/sb3_point_maze.py --table results/runs/sb3
+  fi
 } > "$OUT/continuous.md"
 fi
 

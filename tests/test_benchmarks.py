@@ -25,6 +25,7 @@ TINY = {
     "point_maze_speed.py": ["--env", "PointMaze_UMaze-v3", "--seconds", "0.05"],
     "episodes_to_bar.py": ["--env", "Empty-5x5", "--seeds", "10", "--episodes", "50"],
     "claim_noise.py": [],
+    "sb3_point_maze.py": ["--table", "."],  # the archive's table: no training, no SB3 needed
     "checkpoint_cost.py": ["--env", "Empty-5x5", "--episodes", "100", "--pairs", "1"],
     "greedy_test_speed.py": ["--train", "20", "--episodes", "5", "--repeats", "1"],
 }
