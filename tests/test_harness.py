@@ -122,6 +122,29 @@ def test_a_due_checkpoint_waits_for_checkpoint_seconds(tmp_path, monkeypatch, se
     assert metrics_without_wall(run) == metrics_without_wall(reference)
 
 
+def test_a_due_checkpoint_is_written_once_enough_time_has_passed(tmp_path, monkeypatch):
+    """A clock that moves 25 s at every reading: at episode 25 only 25 s have passed since the run
+    began (under 40: skipped), at 50 another 25 (written), at 75 25 since that one (skipped); the
+    last episode is always written."""
+    import types
+
+    from subgoal.experiments.runs import trainer
+
+    readings = iter(range(25, 10_000, 25))
+    clock = types.SimpleNamespace(perf_counter=time.perf_counter, monotonic=lambda: next(readings))
+    monkeypatch.setattr(trainer, "time", clock)
+    episodes = []
+    real = trainer.save_checkpoint
+
+    def save(folder, episode, *args, **kwargs):
+        episodes.append(episode)
+        return real(folder, episode, *args, **kwargs)
+
+    monkeypatch.setattr(trainer, "save_checkpoint", save)
+    train(tmp_path, "r", episodes=100, extra=["--set", "protocol.checkpoint_seconds=40"])
+    assert episodes == [50, 100]
+
+
 def test_resume_after_sigkill_matches_an_uninterrupted_run(tmp_path):
     reference = train(tmp_path, "ref", episodes=150)
     out = tmp_path / "killed"
