@@ -91,12 +91,13 @@ def main() -> None:
         for k in range(args.pairs):
             metrics = {}
             for name, seconds in (("every 50 episodes", 0), ("default", None)):
-                wall, spent, metrics[name] = timed_run(args, Path(tmp) / f"{k}-{seconds}", seconds)
+                out = Path(tmp) / f"{k}-{name}"
+                wall, spent, metrics[name] = timed_run(args, out, seconds)
                 walls[name].append(wall)
                 shares[name].append(sum(spent) / wall)
                 print(f"| {name} | {k} | {wall:.1f} | {len(spent)} | {sum(spent):.2f} | {sum(spent) / wall:.1%} |")
             agree &= metrics["every 50 episodes"] == metrics["default"]
-        late = args.full or Path(tmp) / f"{args.pairs - 1}-None"
+        late = args.full or out  # else the last run, the default's
         seconds, size = save_seconds(late)
         print(f"one checkpoint of {late}: {size:.1f} MB, {seconds:.3f} s (median of 5 saves)")
     ratios = [a / b for a, b in zip(walls["every 50 episodes"], walls["default"])]

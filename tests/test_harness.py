@@ -102,10 +102,8 @@ def test_checkpoint_round_trip_restores_the_agent(tmp_path):
     assert again["success_rate"] == saved["success_rate"] and again["mean_steps"] == saved["mean_steps"]
 
 
-@pytest.mark.parametrize("seconds,written", [(0, [25, 50, 75, 100]), (1e9, [100])])
-def test_a_due_checkpoint_waits_for_checkpoint_seconds(tmp_path, monkeypatch, seconds, written):
-    """Every checkpoint_every episodes one falls due, and is written once checkpoint_seconds have
-    passed since the last; the last episode always is. The run itself is the same either way."""
+def _record_checkpoints(monkeypatch) -> list[int]:
+    """The episodes of the checkpoints the trainer writes from now on, in order."""
     from subgoal.experiments.runs import trainer
 
     episodes = []
@@ -116,6 +114,14 @@ def test_a_due_checkpoint_waits_for_checkpoint_seconds(tmp_path, monkeypatch, se
         return real(folder, episode, *args, **kwargs)
 
     monkeypatch.setattr(trainer, "save_checkpoint", save)
+    return episodes
+
+
+@pytest.mark.parametrize("seconds,written", [(0, [25, 50, 75, 100]), (1e9, [100])])
+def test_a_due_checkpoint_waits_for_checkpoint_seconds(tmp_path, monkeypatch, seconds, written):
+    """Every checkpoint_every episodes one falls due, and is written once checkpoint_seconds have
+    passed since the last; the last episode always is. The run itself is the same either way."""
+    episodes = _record_checkpoints(monkeypatch)
     run = train(tmp_path, "r", episodes=100, extra=["--set", f"protocol.checkpoint_seconds={seconds}"])
     assert episodes == written
     reference = train(tmp_path, "reference", episodes=100)
@@ -133,14 +139,7 @@ def test_a_due_checkpoint_is_written_once_enough_time_has_passed(tmp_path, monke
     readings = iter(range(25, 10_000, 25))
     clock = types.SimpleNamespace(perf_counter=time.perf_counter, monotonic=lambda: next(readings))
     monkeypatch.setattr(trainer, "time", clock)
-    episodes = []
-    real = trainer.save_checkpoint
-
-    def save(folder, episode, *args, **kwargs):
-        episodes.append(episode)
-        return real(folder, episode, *args, **kwargs)
-
-    monkeypatch.setattr(trainer, "save_checkpoint", save)
+    episodes = _record_checkpoints(monkeypatch)
     train(tmp_path, "r", episodes=100, extra=["--set", "protocol.checkpoint_seconds=40"])
     assert episodes == [50, 100]
 
