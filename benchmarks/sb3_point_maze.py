@@ -26,6 +26,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+from tqdm import tqdm
 
 from subgoal.experiments.files import atomic_write_json, read_json
 from subgoal.experiments.machine import machine
@@ -49,6 +50,22 @@ def main() -> None:
 
     import torch
     from stable_baselines3 import SAC, HerReplayBuffer
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class StepsBar(BaseCallback):
+        """A tqdm bar of environment steps on stderr (SB3's own bar needs ``rich``); it reads
+        the step count only, so the run is the same with or without it."""
+
+        def __init__(self, total: int, desc: str):
+            super().__init__()
+            self.bar = tqdm(total=total, desc=desc, unit="step", unit_scale=True, dynamic_ncols=True)
+
+        def _on_step(self) -> bool:
+            self.bar.update(self.num_timesteps - self.bar.n)
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
 
     torch.set_num_threads(1)
     world = PointMazeWorld(args.env, resolve_layout(args.env))
@@ -63,7 +80,7 @@ def main() -> None:
         verbose=0,
     )
     tic = time.perf_counter()
-    model.learn(total_timesteps=args.steps)
+    model.learn(total_timesteps=args.steps, callback=StepsBar(args.steps, f"sb3-sac-her {args.env} seed {args.seed}"))
     wall = time.perf_counter() - tic
 
     starts, goals, _ = final_test_draws(
