@@ -16,7 +16,6 @@ wall-clocks. Run it with the cores free.
 from __future__ import annotations
 
 import argparse
-import json
 import resource
 import statistics
 import subprocess
@@ -25,6 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from subgoal.experiments.files import read_json
 from subgoal.experiments.machine import machine
 from subgoal.experiments.setup import usable_cores
 
@@ -40,7 +40,7 @@ def run_study(spec: Path, out: Path, workers: int) -> tuple[float, float, dict]:
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     tests = {}
     for test in sorted(out.glob("trials/*/test.json")):
-        figures = json.loads(test.read_text())
+        figures = read_json(test)
         tests[test.parent.name] = {k: v for k, v in figures.items() if "wall" not in k and "rss" not in k}
     return wall, cpu, tests
 
