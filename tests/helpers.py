@@ -24,8 +24,9 @@ FAST = [
 
 
 def outcome(test: dict) -> dict:
-    """A test.json without what the machine and its load decide: timings, the machine, peak memory."""
-    return {k: v for k, v in test.items() if "wall" not in k and k not in ("machine", "peak_rss_mb")}
+    """A test.json without what the machine, its load and the run's interruptions decide: timings,
+    the machine, peak memory, the record of resumes."""
+    return {k: v for k, v in test.items() if "wall" not in k and k not in ("machine", "peak_rss_mb", "resumes")}
 
 
 def metrics_without_wall(run: Path) -> list[dict]:

@@ -182,6 +182,8 @@ def _state_json(run: Path) -> Path:
         lambda meta: meta["state"].update(env_steps=-3),
         lambda meta: meta.update(episode="25"),
         lambda meta: meta.update(state=[1, 2]),
+        lambda meta: meta["state"].update(resumes="twice"),
+        lambda meta: meta["state"].update(resumes=[{"episode": "25", "env_steps": 9, "machine": "m"}]),
     ],
 )
 def test_every_field_of_a_checkpoints_state_is_validated(tmp_path, capsys, damage):

@@ -15,6 +15,7 @@ from helpers import FAST, cli_process, metrics_without_wall, outcome, train, tra
 from subgoal.cli import main
 from subgoal.errors import CheckpointError, UsageError
 from subgoal.experiments.config import parse_set
+from subgoal.experiments.machine import machine
 from subgoal.experiments.runs.checkpoint import latest_checkpoint, load_checkpoint
 from subgoal.experiments.runs.trainer import RESULT_KEYS, Trainer
 from subgoal.experiments.setup import resolve_config
@@ -86,7 +87,16 @@ def test_training_stops_at_the_first_interim_test_that_says_so_and_can_go_on(tmp
     assert result == json.loads((out / "test-ep50.json").read_text())
     assert not (out / "test.json").exists()  # no final test: the run is not over
     assert latest_checkpoint(out / "checkpoints").name == "ep-0000050"  # it stops checkpointed
-    assert Trainer.resume(out, quiet=True).train()["episodes_trained"] == 100
+    assert Trainer.resume(out, quiet=True).train(stop_when=lambda t: t["episodes_trained"] == 75)
+    final = Trainer.resume(out, quiet=True).train()
+    assert final["episodes_trained"] == 100
+    # the test says where the run was resumed, how far it had come and where each part ran
+    assert [(r["episode"], r["machine"]) for r in final["resumes"]] == [(50, machine()), (75, machine())]
+    assert 0 < final["resumes"][0]["env_steps"] < final["resumes"][1]["env_steps"] < final["env_steps"]
+
+
+def test_an_uninterrupted_run_records_no_resumes(tmp_path):
+    assert "resumes" not in json.loads((train(tmp_path, "r", episodes=25) / "test.json").read_text())
 
 
 def test_checkpoint_round_trip_restores_the_agent(tmp_path):

@@ -167,6 +167,8 @@ class Trainer:
         self._window_success: list[bool] = []
         self._window_loss: list[float] = []
         self._logs: dict[str, bytes] | None = None  # the logs as the restored checkpoint holds them
+        # where this run was resumed from its checkpoints, and on which machine each part ran
+        self.resumes: list[dict] = []
 
     # --- run directory --------------------------------------------------------
     @classmethod
@@ -228,6 +230,10 @@ class Trainer:
             trainer = cls.load(out, quiet)
             trainer._lock = lock
             trainer._truncate_metrics()
+            if trainer.episode > 0:  # with no checkpoint the run starts afresh: nothing was resumed
+                trainer.resumes.append(
+                    {"episode": trainer.episode, "env_steps": trainer.env_steps, "machine": machine()}
+                )
         except BaseException:
             lock.release()
             raise
@@ -264,6 +270,7 @@ class Trainer:
         ):
             raise CheckpointError(f"checkpoint {str(ckpt)!r} is corrupt (its copy of the run's logs)")
         self._logs = None if logs is None else {name: logs[name].tobytes() for name in LOG_FILES}
+        self.resumes = _checked_resumes(state.get("resumes", []), ckpt)  # older checkpoints lack them
         self.episode = episode
         self.env_steps = env_steps
         self.wall_seconds = float(wall)
@@ -298,6 +305,7 @@ class Trainer:
             "wall_seconds": self.wall_seconds,
             # the rows so far, under the checkpoint's checksum: a resume restores them exactly
             "logs": {name: _file_bytes(self.out / name) for name in LOG_FILES},
+            "resumes": self.resumes,
         }
         if not _finite(state["algorithm"]):
             raise TrainingDiverged(
@@ -436,10 +444,23 @@ class Trainer:
             "env_steps": self.env_steps,
             "machine": machine(),  # where this process trained and tested (a resumed run: its last part)
             "peak_rss_mb": peak_rss_mb(),  # this process's (a resumed run: since its last resume)
+            **({"resumes": self.resumes} if self.resumes else {}),  # an uninterrupted run's test lacks it
         }
         if write:
             atomic_write_json(self.out / "test.json", result)
         return result
+
+
+def _checked_resumes(resumes, ckpt: Path) -> list[dict]:
+    fields = {"episode": int, "env_steps": int, "machine": str}
+    if not isinstance(resumes, list) or not all(
+        isinstance(r, dict)
+        and set(r) == set(fields)
+        and all(isinstance(r[k], t) and not isinstance(r[k], bool) for k, t in fields.items())
+        for r in resumes
+    ):
+        raise CheckpointError(f"checkpoint {str(ckpt)!r} is corrupt (its record of resumes)")
+    return [dict(r) for r in resumes]
 
 
 def _file_bytes(path: Path) -> np.ndarray:
