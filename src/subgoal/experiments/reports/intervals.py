@@ -27,22 +27,36 @@ def _seeded_rliable():
         np.random.set_state(saved)
 
 
-def interval_estimates(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS) -> dict[str, dict]:
-    """Mean and IQM with 95% stratified-bootstrap intervals per group of per-run scores."""
+def interval_estimates(
+    groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS, min_runs: int = 1
+) -> dict[str, dict]:
+    """Mean and IQM with 95% stratified-bootstrap intervals per group of per-run scores.
+
+    Each group is resampled on its own, from the same seed: a group's interval does not depend on
+    which other groups are estimated with it. A group of fewer than ``min_runs`` runs gets its
+    point estimates only (its intervals are the points), for a caller that shows no interval there."""
     from rliable import library as rly
     from rliable import metrics
-
-    data = {k: np.asarray(v, dtype=float).reshape(-1, 1) for k, v in groups.items() if len(v)}
 
     def aggregate(x):
         return np.array([metrics.aggregate_mean(x), metrics.aggregate_iqm(x)])
 
-    with _seeded_rliable() as random_state:
-        points, cis = rly.get_interval_estimates(data, aggregate, reps=reps, random_state=random_state)
-    return {
-        k: {"mean": points[k][0], "mean_ci": tuple(cis[k][:, 0]), "iqm": points[k][1], "iqm_ci": tuple(cis[k][:, 1])}
-        for k in data
-    }
+    out = {}
+    for name, values in groups.items():
+        scores = np.asarray(values, dtype=float).reshape(-1, 1)
+        if not len(scores):
+            continue
+        if len(scores) < min_runs:
+            points = aggregate(scores)
+            cis = np.array([points, points])
+        else:
+            with _seeded_rliable() as random_state:
+                point_of, cis_of = rly.get_interval_estimates(
+                    {name: scores}, aggregate, reps=reps, random_state=random_state
+                )
+            points, cis = point_of[name], cis_of[name]
+        out[name] = {"mean": points[0], "mean_ci": tuple(cis[:, 0]), "iqm": points[1], "iqm_ci": tuple(cis[:, 1])}
+    return out
 
 
 def improvement_probabilities(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS) -> dict[tuple, tuple]:

@@ -170,7 +170,9 @@ _TEST_METRICS = {
 def _condition_table(study_dir: Path, study: Study, by_condition, runs, adopted, differing) -> list[str]:
     """One row a condition: the test with its interval, sample efficiency, cost, the thesis's figure."""
     est = {
-        name: interval_estimates({c: [f(r) for _, r in rows] for c, rows in by_condition.items()})
+        name: interval_estimates(
+            {c: [f(r) for _, r in rows] for c, rows in by_condition.items()}, min_runs=MIN_SEEDS_FOR_INTERVAL
+        )
         for name, f in _TEST_METRICS.items()
     }
     thesis = study.thesis or {}
