@@ -27,9 +27,7 @@ def _seeded_rliable():
         np.random.set_state(saved)
 
 
-def interval_estimates(
-    groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS, min_runs: int = 1
-) -> dict[str, dict]:
+def interval_estimates(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS, min_runs: int = 1) -> dict[str, dict]:
     """Mean and IQM with 95% stratified-bootstrap intervals per group of per-run scores.
 
     Each group is resampled on its own, from the same seed: a group's interval does not depend on
