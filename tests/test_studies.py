@@ -287,6 +287,20 @@ def test_intervals_are_reproducible_and_leave_the_global_generator_alone():
     assert np.random.random() == expected_next
 
 
+def test_our_probability_of_improvement_is_rliables_number():
+    from rliable import metrics
+
+    from subgoal.experiments.reports.intervals import probability_of_improvement
+
+    rng = np.random.default_rng(0)
+    for n, m, tasks in [(3, 3, 1), (1, 5, 1), (4, 2, 3), (5, 5, 2)]:
+        for draw in (rng.random, lambda size: rng.choice([0.97, 0.99, 1.0], size=size)):
+            x, y = draw(size=(n, tasks)), draw(size=(m, tasks))
+            assert probability_of_improvement(x, y) == metrics.probability_of_improvement(x, y)
+    same = np.array([[0.5], [0.7]])
+    assert probability_of_improvement(same, same) == 0.5
+
+
 def test_probability_of_improvement_on_fixed_data():
     probs = improvement_probabilities({"x": np.array([3.0, 5.0]), "y": np.array([1.0, 4.0]), "z": np.array([3.0, 5.0])})
     assert probs[("x", "y")][0] == pytest.approx(0.75)  # 3 of the 4 pairs favour x

@@ -57,10 +57,21 @@ def interval_estimates(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS
     return out
 
 
+def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> float:
+    """rliable's ``metrics.probability_of_improvement``, the same number: per task the Mann-Whitney
+    U statistic over the n x m pairs of runs (a tie counts half) divided by n m, averaged over tasks.
+    Counted by broadcasting, because the bootstrap calls it ``reps`` times a pair and scipy's test
+    costs a millisecond a call in its argument handling alone."""
+    x, y = scores_x[:, None, :], scores_y[None, :, :]
+    if np.isnan(x).any() or np.isnan(y).any():
+        return float("nan")
+    u = (x > y).sum(axis=(0, 1)) + 0.5 * (x == y).sum(axis=(0, 1))
+    return np.mean(u / (scores_x.shape[0] * scores_y.shape[0]))
+
+
 def improvement_probabilities(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS) -> dict[tuple, tuple]:
     """P(X > Y) for every ordered pair of groups, with a 95% bootstrap interval."""
     from rliable import library as rly
-    from rliable import metrics
 
     pairs = {}
     names = [k for k, v in groups.items() if len(v)]
@@ -75,7 +86,7 @@ def improvement_probabilities(groups: dict[str, np.ndarray], reps: int = BOOTSTR
         return {}
     with _seeded_rliable() as random_state:
         points, cis = rly.get_interval_estimates(
-            pairs, metrics.probability_of_improvement, reps=reps, random_state=random_state
+            pairs, probability_of_improvement, reps=reps, random_state=random_state
         )
     out = {}
     for k in pairs:
