@@ -263,11 +263,14 @@ def test_interval_estimates_on_fixed_data():
     assert est["b"]["mean"] == pytest.approx(0.3) and est["b"]["mean_ci"] == pytest.approx((0.3, 0.3))
 
 
-def test_a_groups_interval_is_its_own_and_small_groups_get_points_only():
+def test_an_interval_is_its_own_groups_and_small_groups_get_points_only():
     five = np.array([0.1, 0.4, 0.45, 0.9, 0.95])
     alone = interval_estimates({"c": five})["c"]
     beside = interval_estimates({"a": np.array([0.0, 0.5, 0.6, 1.0]), "c": five}, min_runs=5)
     assert beside["c"] == alone  # resampled on its own, whatever comes before it
+    three = {"x": np.array([0.9, 0.95, 1.0]), "y": np.array([0.8, 0.97, 0.99])}
+    pair = improvement_probabilities(three)[("x", "y")]
+    assert improvement_probabilities({"w": five, **three})[("x", "y")] == pair
     assert beside["a"]["mean"] == pytest.approx(0.525) and beside["a"]["mean_ci"] == (beside["a"]["mean"],) * 2
     assert beside["a"]["iqm"] == pytest.approx(0.55) and beside["a"]["iqm_ci"] == (beside["a"]["iqm"],) * 2
 

@@ -70,26 +70,21 @@ def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> fl
 
 
 def improvement_probabilities(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS) -> dict[tuple, tuple]:
-    """P(X > Y) for every ordered pair of groups, with a 95% bootstrap interval."""
+    """P(X > Y) for every ordered pair of groups, with a 95% bootstrap interval; each pair resampled
+    on its own from the same seed, so that a pair's interval does not depend on the other groups."""
     from rliable import library as rly
 
-    pairs = {}
     names = [k for k, v in groups.items() if len(v)]
+    out = {}
     for x in names:
         for y in names:
-            if x != y:
-                pairs[f"{x}|{y}"] = [
-                    np.asarray(groups[x], float).reshape(-1, 1),
-                    np.asarray(groups[y], float).reshape(-1, 1),
-                ]
-    if not pairs:
-        return {}
-    with _seeded_rliable() as random_state:
-        points, cis = rly.get_interval_estimates(
-            pairs, probability_of_improvement, reps=reps, random_state=random_state
-        )
-    out = {}
-    for k in pairs:
-        lo, hi = np.ravel(cis[k])
-        out[tuple(k.split("|"))] = (float(np.ravel(points[k])[0]), float(lo), float(hi))
+            if x == y:
+                continue
+            pair = [np.asarray(groups[g], float).reshape(-1, 1) for g in (x, y)]
+            with _seeded_rliable() as random_state:
+                points, cis = rly.get_interval_estimates(
+                    {"pair": pair}, probability_of_improvement, reps=reps, random_state=random_state
+                )
+            lo, hi = np.ravel(cis["pair"])
+            out[(x, y)] = (float(np.ravel(points["pair"])[0]), float(lo), float(hi))
     return out
