@@ -284,9 +284,12 @@ def test_cli_eval_plot_render_and_envs(tmp_path, capsys):
         assert picture.size == (17 * 32, 17 * 32)  # 15x15 cells and the outer wall, 32 pixels a cell
     capsys.readouterr()
     assert main(["envs"]) == 0
-    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()[1:] if line.strip()}
+    listing = capsys.readouterr().out.splitlines()
+    rows = {line.split()[0]: line.split() for line in listing[1:] if line.strip()}
     assert rows["FourRooms-15x15"][2] == "Simple-MiniGrid-FourRooms-15x15-v0" and rows["FourRooms-15x15"][3] == "200"
     assert rows["Empty-15x15"][3] == "225"
+    continuous = next(line for line in listing if line.startswith("Continuous"))
+    assert continuous.endswith("algorithms lrgp, rcvl, sac-her):")  # each that runs there, from its kinds
 
 
 def test_eval_with_test_time_options_leaves_the_run_alone(tmp_path, capsys):

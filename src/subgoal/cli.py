@@ -25,10 +25,12 @@ def _cmd_envs(args: argparse.Namespace) -> int:
 
 
 def _list_continuous() -> None:
+    from subgoal.algorithms import ALGORITHMS
     from subgoal.worlds.point_maze import PREFIX
     from subgoal.worlds.registry import continuous_worlds
 
-    print("\nContinuous worlds (MuJoCo PointMaze; algorithm sac-her):")
+    algos = ", ".join(name for name, entry in ALGORITHMS.items() if "continuous" in entry.cls.kinds)
+    print(f"\nContinuous worlds (MuJoCo PointMaze; algorithms {algos}):")
     try:
         rows = continuous_worlds()
     except UsageError as exc:
