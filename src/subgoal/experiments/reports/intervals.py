@@ -27,13 +27,22 @@ def _seeded_rliable():
         np.random.set_state(saved)
 
 
+def _bootstrap(scores, statistic, reps: int) -> tuple[np.ndarray, np.ndarray]:
+    """rliable's point estimate and 95% stratified-bootstrap interval of ``statistic`` over one set
+    of scores (a group's runs, or a pair of groups), resampled on its own from the same seed."""
+    from rliable import library as rly
+
+    with _seeded_rliable() as random_state:
+        points, cis = rly.get_interval_estimates({"scores": scores}, statistic, reps=reps, random_state=random_state)
+    return points["scores"], cis["scores"]
+
+
 def interval_estimates(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS, min_runs: int = 1) -> dict[str, dict]:
     """Mean and IQM with 95% stratified-bootstrap intervals per group of per-run scores.
 
     Each group is resampled on its own, from the same seed: a group's interval does not depend on
     which other groups are estimated with it. A group of fewer than ``min_runs`` runs gets its
     point estimates only (its intervals are the points), for a caller that shows no interval there."""
-    from rliable import library as rly
     from rliable import metrics
 
     def aggregate(x):
@@ -48,11 +57,7 @@ def interval_estimates(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS
             points = aggregate(scores)
             cis = np.array([points, points])
         else:
-            with _seeded_rliable() as random_state:
-                point_of, cis_of = rly.get_interval_estimates(
-                    {name: scores}, aggregate, reps=reps, random_state=random_state
-                )
-            points, cis = point_of[name], cis_of[name]
+            points, cis = _bootstrap(scores, aggregate, reps)
         out[name] = {"mean": points[0], "mean_ci": tuple(cis[:, 0]), "iqm": points[1], "iqm_ci": tuple(cis[:, 1])}
     return out
 
@@ -72,8 +77,6 @@ def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> fl
 def improvement_probabilities(groups: dict[str, np.ndarray], reps: int = BOOTSTRAP_REPS) -> dict[tuple, tuple]:
     """P(X > Y) for every ordered pair of groups, with a 95% bootstrap interval; each pair resampled
     on its own from the same seed, so that a pair's interval does not depend on the other groups."""
-    from rliable import library as rly
-
     names = [k for k, v in groups.items() if len(v)]
     out = {}
     for x in names:
@@ -81,10 +84,7 @@ def improvement_probabilities(groups: dict[str, np.ndarray], reps: int = BOOTSTR
             if x == y:
                 continue
             pair = [np.asarray(groups[g], float).reshape(-1, 1) for g in (x, y)]
-            with _seeded_rliable() as random_state:
-                points, cis = rly.get_interval_estimates(
-                    {"pair": pair}, probability_of_improvement, reps=reps, random_state=random_state
-                )
-            lo, hi = np.ravel(cis["pair"])
-            out[(x, y)] = (float(np.ravel(points["pair"])[0]), float(lo), float(hi))
+            point, cis = _bootstrap(pair, probability_of_improvement, reps)
+            lo, hi = np.ravel(cis)
+            out[(x, y)] = (float(np.ravel(point)[0]), float(lo), float(hi))
     return out
