@@ -23,20 +23,23 @@ HERE = Path(__file__).parent
 RECORDINGS = HERE / "data" / "reference"
 FAST = {"eval_every": 25, "eval_episodes": 20, "test_episodes": 50, "checkpoint_every": 100}
 
+# The recordings were made when greedy episodes had H_h proposals by default (today twice that).
+ONE_BUDGET = {"agent.test_budget_factor": 1}
+
 # name: (algorithm, world, episodes, preset, overrides)
 RUNS: dict[str, tuple[str, str, int, str | None, dict]] = {
     "ddqn": ("ddqn", "Empty-5x5", 50, None, {}),
     "ddqn-her": ("ddqn-her", "Empty-5x5", 50, None, {}),
-    "lrgp": ("lrgp", "Empty-5x5", 100, None, {}),
-    "lrgp-pose": ("lrgp", "FourRooms-5x5", 100, "pose", {}),
-    "rcrl": ("rcrl", "FourRooms-5x5", 100, None, {}),
-    "rcrl-levelled": ("rcrl", "FourRooms-5x5", 100, "levelled", {}),
+    "lrgp": ("lrgp", "Empty-5x5", 100, None, ONE_BUDGET),
+    "lrgp-pose": ("lrgp", "FourRooms-5x5", 100, "pose", ONE_BUDGET),
+    "rcrl": ("rcrl", "FourRooms-5x5", 100, None, ONE_BUDGET),
+    "rcrl-levelled": ("rcrl", "FourRooms-5x5", 100, "levelled", ONE_BUDGET),
     "rcvl": (
         "rcvl",
         "FourRooms-5x5",
         100,
         None,
-        {"agent.low.lr": 3e-4, "agent.high.lr": 3e-4, "agent.high.updates_per_episode": 5},
+        {"agent.low.lr": 3e-4, "agent.high.lr": 3e-4, "agent.high.updates_per_episode": 5, **ONE_BUDGET},
     ),
     "rcvl-thesis-variants": (
         "rcvl",

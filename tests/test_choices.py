@@ -53,7 +53,7 @@ def test_a_study_sweeps_its_trials_and_reports_the_option_chosen_on_validation(t
     for sweep, test in zip(sweeps, record["test"]):
         assert outcome(sweep["candidates"][best]["test"]) == outcome({k: v for k, v in test.items() if k != "run"})
     report = (out / "report.md").read_text()
-    trained = {"agent.retry_stuck": False, "agent.test_budget_factor": 1}  # LRGP's defaults in Empty-5x5
+    trained = {"agent.retry_stuck": False, "agent.test_budget_factor": 2}  # LRGP's defaults in Empty-5x5
     changed = {k: v for k, v in record["chosen"].items() if v != trained[k]}
     options = ", ".join(f"{k.removeprefix('agent.')}={v}" for k, v in changed.items()) or "as trained"
     assert f"| lrgp-Empty-5x5 chosen: {options} " in report

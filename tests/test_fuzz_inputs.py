@@ -47,6 +47,7 @@ near_studies = st.fixed_dictionaries(
         "preset": st.sampled_from(["default", "thesis", "nope", 3]),
         "seeds_per_algo": plain_data,
         "algo_set": plain_data,
+        "env_set": plain_data,
         "thesis": plain_data,
     },
 )

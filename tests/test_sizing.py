@@ -39,7 +39,7 @@ def test_worlds_up_to_the_thesis_size_keep_every_default():
         assert sized_defaults(resolve_layout(name), RCVL) == {}
     cfg = resolve_config("rcvl", env="FourRooms-15x15")
     assert cfg.agent.high_horizon == 15 and cfg.protocol.max_episode_steps is None
-    assert cfg.agent.test_budget_factor == 1
+    assert cfg.agent.test_budget_factor == 2  # not sized: a greedy episode has 2 H_h proposals in any world
     assert cfg.agent.memory_search == "never" and not cfg.agent.retry_loops
     assert cfg.agent.step_tiebreak_margin == 1.0 and cfg.agent.her.window == 0 and not cfg.agent.low_break_loops
     assert cfg.agent.low.gamma == 1.0

@@ -71,6 +71,24 @@ def test_an_algorithm_may_run_with_its_own_preset_beside_its_default():
     assert all(t.config().agent.alpha == 1.0 for t in study.trials)
 
 
+def test_env_set_sets_keys_for_one_algorithm_in_one_world_only():
+    study = parse_study(
+        {
+            **TINY,
+            "algos": ["ddqn-her", "ddqn"],
+            "envs": ["Empty-5x5", "FourRooms-5x5"],
+            "grid": [{"agent.q.tau": 0.01}],
+            "seeds": 1,
+            "algo_set": {"ddqn-her": {"agent.q.lr": 0.002}},
+            "env_set": {"Empty-5x5": {"ddqn-her": {"agent.q.lr": 0.005, "agent.q.tau": 0.5}}},
+        }
+    )
+    settings = {(t.algo, t.env): (t.config().agent.q.lr, t.config().agent.q.tau) for t in study.trials}
+    assert settings[("ddqn-her", "Empty-5x5")] == (0.005, 0.01)  # over algo_set; the grid point wins
+    assert settings[("ddqn-her", "FourRooms-5x5")] == (0.002, 0.01)
+    assert settings[("ddqn", "Empty-5x5")][0] == settings[("ddqn", "FourRooms-5x5")][0] != 0.005
+
+
 def test_a_grid_point_may_have_more_seeds_than_the_others():
     study = parse_study({**TINY, "seeds_per_condition": {"q.lr=0.001": [0, 1, 3, 4]}})
     seeds = {}
@@ -149,6 +167,10 @@ def test_the_thesis_studies_run_the_thesis_preset_and_quote_its_conclusion(name)
         ({"algos": []}, "empty grid"),
         ({"grid": {"agent.q.lr": []}}, "non-empty lists"),
         ({"set": {"agent.q.nope": 1}}, "unknown config key 'agent.q.nope'"),
+        ({"env_set": {"Mars-9x9": {"ddqn-her": {}}}}, "env_set.Mars-9x9: no such world in the study"),
+        ({"env_set": {"Empty-5x5": {"rcvl": {}}}}, "env_set.Empty-5x5.rcvl: no such algorithm"),
+        ({"env_set": {"Empty-5x5": {"ddqn-her": [1]}}}, "env_set.Empty-5x5 must map algorithms"),
+        ({"env_set": {"Empty-5x5": {"ddqn-her": {"agent.q.nope": 1}}}}, "unknown config key 'agent.q.nope'"),
         ({"thesis": {"ddqn-her-Empty-5x5-lr=1": "x"}}, "'ddqn-her-Empty-5x5-lr=1' is none of them"),
         ({"claims": [{**CLAIM, "a": "q.lr=0.5"}]}, "'q.lr=0.5' names no condition"),
         ({"claims": [{**CLAIM, "metric": "fun"}]}, "unknown metric 'fun'"),

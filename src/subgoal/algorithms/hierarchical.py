@@ -58,9 +58,9 @@ class HierarchyConfig:
             meaning, our default) or ``"steps"`` (H_l primitive actions, the thesis's wording).
         high_horizon: H_h, the most proposals per episode and the penalty (Table A.2: 15).
         test_budget_factor: Ours, test only: a greedy episode may spend this many times H_h
-            proposals (the thesis: 1). A longer world's backward chains of subgoals need more
-            proposals at test than the H_h that training's penalty is sized with
-            (docs/results/long-horizons.md).
+            proposals (the thesis: 1). The backward chains of subgoals of a long world, and of any
+            world early in training, need more proposals at test than the H_h that training's
+            penalty is sized with (docs/fidelity.md, "Proposals in a greedy episode").
         mc_variant: ``"thesis"`` (§4.3.3's worked example) or ``"original"`` (no tuples for goals
             one run away).
         high_reward: What a high-level tuple costs: ``"runs"``, minus the number of low runs
@@ -103,7 +103,7 @@ class HierarchyConfig:
     low_horizon: int = 4
     low_horizon_unit: HorizonUnit = "forward"
     high_horizon: int = 15
-    test_budget_factor: int = option(1, test_time=True, legacy=1, paper=1)
+    test_budget_factor: int = option(2, test_time=True, legacy=1, paper=1)
     mc_variant: MCVariant = "thesis"
     high_reward: HighReward = "runs"
     high_step_cost: float = option(0.0, experimental=True)
@@ -222,10 +222,8 @@ class HierarchicalAgent(Algorithm):
 
     @classmethod
     def sized_defaults(cls, k: float) -> dict[str, Any]:
-        """H_h proposals cover k times the path (Table A.2: 15); greedy episodes may spend twice that,
-        since a longer world's backward chains need about twice H_h at test (docs/fidelity.md,
-        "Proposals in a greedy episode")."""
-        return {"agent.high_horizon": math.ceil(THESIS_HIGH_HORIZON * k), "agent.test_budget_factor": 2}
+        """H_h proposals cover k times the path (Table A.2: 15)."""
+        return {"agent.high_horizon": math.ceil(THESIS_HIGH_HORIZON * k)}
 
     state_version = 2  # 2: twin critics stored as one ensemble
 

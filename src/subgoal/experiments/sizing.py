@@ -4,7 +4,7 @@ The thesis tuned its horizons and the step limit on FourRooms-15x15, whose longe
 between two cells is 28 moves (``Layout.cell_diameter``). A world whose longest path is D moves has
 the scale k = max(1, D / 28). Every algorithm's episodes get the step limit ceil(120 k) where it
 exceeds the world's own 4 (width + height); each algorithm then adds its own defaults for that k
-(``Algorithm.sized_defaults``: the hierarchies' H_h and test budget, RCVL's long-world decisions).
+(``Algorithm.sized_defaults``: the hierarchies' H_h, RCVL's long-world decisions).
 
 Worlds no longer than FourRooms-15x15 keep every default (k = 1). ``--preset thesis`` and
 ``--preset original`` are never sized: they are the thesis's and the original's values on any

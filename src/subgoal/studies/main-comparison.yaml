@@ -8,12 +8,12 @@ description: >-
   manual positioning and are not comparable. RCVL decides as the thesis does (no shortcuts
   through the goal stack, stack cells allowed, a stuck greedy run fails, the best candidate by
   Q): the archived trials ran before those options existed; RCVL with them is the study
-  rcvl-improved. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3), its high level taking the original code's five critic steps an episode (agent.high.updates_per_episode; the default is 2).
+  rcvl-improved. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3), its high level taking the original code's five critic steps an episode (agent.high.updates_per_episode; the default is 2). RCVL's and LRGP's greedy episodes spend at most H_h proposals (agent.test_budget_factor: 1; the default is 2).
 algos: [ddqn, ddqn-her, lrgp, rcvl]
 algo_set:
-  lrgp: {agent.goal_mode: pose}
+  lrgp: {agent.goal_mode: pose, agent.test_budget_factor: 1}
   rcvl: {agent.shortcut: never, agent.exclude_stack: false, agent.retry_stuck: false, agent.step_tiebreak: never,
-         agent.low.lr: 0.0003, agent.high.lr: 0.0003, agent.high.updates_per_episode: 5}
+         agent.low.lr: 0.0003, agent.high.lr: 0.0003, agent.high.updates_per_episode: 5, agent.test_budget_factor: 1}
 envs: [Empty-15x15, FourRooms-15x15]
 seeds: 3
 seeds_per_algo: {rcvl: 5}

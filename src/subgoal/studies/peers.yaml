@@ -9,7 +9,7 @@ description: >-
   hundreds of megabytes in the larger worlds. Beside the worlds the options were chosen on, three
   no option was chosen on: FourRooms 15x15 slipping a quarter of its actions, one Spiral and one
   RoomGrid. LRGP's trials also sweep the general options of the goal-stack hierarchies after
-  training, and the report adds LRGP with the combination chosen on validation draws. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3), its high level taking the original code's five critic steps an episode (agent.high.updates_per_episode; the default is 2).
+  training, and the report adds LRGP with the combination chosen on validation draws. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3), its high level taking the original code's five critic steps an episode (agent.high.updates_per_episode; the default is 2). In FourRooms 15x15 and its slipping variant RCVL's and LRGP's greedy episodes spend at most H_h proposals (agent.test_budget_factor: 1; the default, and the size rule's value in the longer worlds, is 2).
 algos: [rcvl, lrgp, sorb, hierq, hierq@three-levels, ddqn-her]
 algo_set:
   lrgp: {agent.goal_mode: pose}
@@ -25,6 +25,9 @@ envs:
   - FourRooms-15x15-slip25
   - Spiral-21x21
   - RoomGrid-23x23-s0
+env_set:
+  FourRooms-15x15: {rcvl: {agent.test_budget_factor: 1}, lrgp: {agent.test_budget_factor: 1}}
+  FourRooms-15x15-slip25: {rcvl: {agent.test_budget_factor: 1}, lrgp: {agent.test_budget_factor: 1}}
 seeds: 3
 episodes: 25000
 set: {protocol.test_at: [10000]}

@@ -2,10 +2,10 @@ name: subgoal-match
 description: >-
   RCVL with subgoals reached by exact pose (thesis) or by cell, FourRooms 15x15, 3,000 episodes,
   2 seeds, 200-episode test. (In the archived run the pose trials are the quick main comparison's
-  RCVL trials, the same configuration and seeds.) RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3), its high level taking the original code's five critic steps an episode (agent.high.updates_per_episode; the default is 2).
+  RCVL trials, the same configuration and seeds.) RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3), its high level taking the original code's five critic steps an episode (agent.high.updates_per_episode; the default is 2). Its greedy episodes spend at most H_h proposals (agent.test_budget_factor: 1; the default is 2).
 algos: [rcvl]
 envs: [FourRooms-15x15]
 seeds: 2
 episodes: 3000
-set: {protocol.test_episodes: 200, agent.low.lr: 0.0003, agent.high.lr: 0.0003, agent.high.updates_per_episode: 5}
+set: {protocol.test_episodes: 200, agent.low.lr: 0.0003, agent.high.lr: 0.0003, agent.high.updates_per_episode: 5, agent.test_budget_factor: 1}
 grid: {agent.subgoal_match: [pose, cell]}

@@ -8,13 +8,18 @@ description: 'RCVL with both levels'' learning rate at 1e-3 (agent.low.lr and ag
   main comparison. Judged against the seed spread of the same defaults learning at
   3e-4 on those worlds. Its high level takes the original code''s five critic steps
   an episode (agent.high.updates_per_episode; the default is 2, checked by the study
-  high-updates).'
+  high-updates). In Empty-15x15 greedy episodes spend at most H_h proposals (agent.test_budget_factor:
+  1; the default, and the size rule''s value in the two longer worlds, is 2).'
 algos:
 - rcvl
 envs:
 - Empty-15x15
 - FourRooms-31x31
 - NineRooms-23x23
+env_set:
+  Empty-15x15:
+    rcvl:
+      agent.test_budget_factor: 1
 seeds:
 - 10
 - 11

@@ -2,7 +2,9 @@ name: main-comparison-quick
 description: 'The main comparison at a scale that finishes in about a quarter of an
   hour on 2 cores: FourRooms 15x15 only, 3,000 episodes, 2 seeds, a 200-episode final
   test, the same 3-D goals for every algorithm (LRGP''s 3-D variant). It shows the
-  ranking early in training, not the thesis''s final figures.'
+  ranking early in training, not the thesis''s final figures. RCVL''s and LRGP''s
+  greedy episodes spend at most H_h proposals (agent.test_budget_factor: 1; the default
+  is 2).'
 algos:
 - ddqn
 - ddqn-her
@@ -11,6 +13,9 @@ algos:
 algo_set:
   lrgp:
     agent.goal_mode: pose
+    agent.test_budget_factor: 1
+  rcvl:
+    agent.test_budget_factor: 1
 envs:
 - FourRooms-15x15
 seeds: 2

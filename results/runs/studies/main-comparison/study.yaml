@@ -10,7 +10,9 @@ description: "The thesis's comparison (\xA75.4, Tables 5.4 and 5.5): DDQN, DDQN+
   \ by Q): the archived trials ran before those options existed; RCVL with them is\
   \ the study rcvl-improved. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr,\
   \ agent.high.lr; the default is 1e-3), its high level taking the original code's\
-  \ five critic steps an episode (agent.high.updates_per_episode; the default is 2)."
+  \ five critic steps an episode (agent.high.updates_per_episode; the default is 2).\
+  \ RCVL's and LRGP's greedy episodes spend at most H_h proposals (agent.test_budget_factor:\
+  \ 1; the default is 2)."
 algos:
 - ddqn
 - ddqn-her
@@ -19,6 +21,7 @@ algos:
 algo_set:
   lrgp:
     agent.goal_mode: pose
+    agent.test_budget_factor: 1
   rcvl:
     agent.shortcut: never
     agent.exclude_stack: false
@@ -27,6 +30,7 @@ algo_set:
     agent.low.lr: 0.0003
     agent.high.lr: 0.0003
     agent.high.updates_per_episode: 5
+    agent.test_budget_factor: 1
 envs:
 - Empty-15x15
 - FourRooms-15x15

@@ -13,7 +13,9 @@ description: 'RCVL beside the peers a researcher would compare it with, on the s
   chosen on validation draws. RCVL learns at Tables A.3-A.4''s 3e-4 on both levels
   (agent.low.lr, agent.high.lr; the default is 1e-3), its high level taking the original
   code''s five critic steps an episode (agent.high.updates_per_episode; the default
-  is 2).'
+  is 2). In FourRooms 15x15 and its slipping variant RCVL''s and LRGP''s greedy episodes
+  spend at most H_h proposals (agent.test_budget_factor: 1; the default, and the size
+  rule''s value in the longer worlds, is 2).'
 algos:
 - rcvl
 - lrgp
@@ -40,6 +42,17 @@ envs:
 - FourRooms-15x15-slip25
 - Spiral-21x21
 - RoomGrid-23x23-s0
+env_set:
+  FourRooms-15x15:
+    rcvl:
+      agent.test_budget_factor: 1
+    lrgp:
+      agent.test_budget_factor: 1
+  FourRooms-15x15-slip25:
+    rcvl:
+      agent.test_budget_factor: 1
+    lrgp:
+      agent.test_budget_factor: 1
 seeds: 3
 episodes: 25000
 set:

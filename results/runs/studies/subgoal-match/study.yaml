@@ -1,7 +1,8 @@
 name: subgoal-match
-description: RCVL with subgoals reached by exact pose (thesis) or by cell, FourRooms
+description: 'RCVL with subgoals reached by exact pose (thesis) or by cell, FourRooms
   15x15, 3,000 episodes, 2 seeds, 200-episode test (the pose trials are the quick
-  main comparison's RCVL trials).
+  main comparison''s RCVL trials). Its greedy episodes spend at most H_h proposals
+  (agent.test_budget_factor: 1; the default is 2).'
 algos:
 - rcvl
 envs:
@@ -13,6 +14,7 @@ set:
   agent.low.lr: 0.0003
   agent.high.lr: 0.0003
   agent.high.updates_per_episode: 5
+  agent.test_budget_factor: 1
 grid:
   agent.subgoal_match:
   - pose

@@ -6,7 +6,8 @@ description: "RCVL with the value-estimation targets of \xA74.5.4 (a tuple's tar
   \ the subgoal-match study's cell trials, the same configuration and seeds.) RCVL\
   \ learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the\
   \ default is 1e-3), its high level taking the original code's five critic steps\
-  \ an episode (agent.high.updates_per_episode; the default is 2)."
+  \ an episode (agent.high.updates_per_episode; the default is 2). Its greedy episodes\
+  \ spend at most H_h proposals (agent.test_budget_factor: 1; the default is 2)."
 algos:
 - rcvl
 envs:
@@ -18,6 +19,7 @@ set:
   agent.low.lr: 0.0003
   agent.high.lr: 0.0003
   agent.high.updates_per_episode: 5
+  agent.test_budget_factor: 1
 grid:
   agent.value_estimation:
   - false

@@ -14,6 +14,8 @@ A study file::
     episodes: 25000                    # optional
     set: {agent.high_horizon: 15}      # optional, applied to every trial
     algo_set: {lrgp: {...}}            # optional, per algorithm
+    env_set: {Empty-15x15: {rcvl: {...}}}
+                                       # optional, per world and algorithm (over algo_set)
     grid: {agent.radius: [1, 2, 3]}    # optional, cartesian product of values,
                                        # or a list of points [{agent.radius: 1, agent.symmetric: true}, ...];
                                        # a point's `preset` replaces the study's preset for that point
@@ -56,6 +58,7 @@ STUDY_KEYS = {
     "episodes",
     "set",
     "algo_set",
+    "env_set",
     "grid",
     "thesis",
     "conclusion",
@@ -244,6 +247,7 @@ def _expand(spec: dict, source: str, algos: list[str], envs: list[str], points: 
     for name, mapping in (("set", common), ("algo_set", algo_set)):
         if not isinstance(mapping, dict) or not all(isinstance(k, str) for k in mapping):
             raise UsageError(f"{source}: '{name}' must be a mapping of config keys")
+    env_set = _env_set(spec, source, algos, envs)
     trials: list[Trial] = []
     for entry, env, point in itertools.product(algos, envs, points):
         algo, _, own_preset = entry.partition("@")
@@ -256,7 +260,8 @@ def _expand(spec: dict, source: str, algos: list[str], envs: list[str], points: 
         own = algo_set.get(entry, algo_set.get(algo)) or {}
         if not isinstance(own, dict):
             raise UsageError(f"{source}: algo_set.{entry} must be a mapping of config keys")
-        overrides = {**common, **own, **settings}
+        on_env = env_set.get(env, {})
+        overrides = {**common, **own, **on_env.get(entry, on_env.get(algo, {})), **settings}
         parts = [f"preset={own_preset}"] if own_preset else []
         parts += [f"{_short_key(k)}={_slug(v)}" for k, v in point]
         label = "-".join([algo, Path(env).stem, *parts])
@@ -280,6 +285,36 @@ def _expand(spec: dict, source: str, algos: list[str], envs: list[str], points: 
     if unknown:
         raise UsageError(f"{source}: seeds_per_condition names {unknown[0]!r}, which is no grid point of the study")
     return trials
+
+
+def _env_set(spec: dict, source: str, algos: list[str], envs: list[str]) -> dict[str, dict[str, dict]]:
+    """``env_set`` checked, its worlds named as ``envs`` names them: world -> algorithm entry -> keys."""
+    from subgoal.experiments.setup import canonical_env
+
+    env_set = spec.get("env_set") or {}
+    if not isinstance(env_set, dict):
+        raise UsageError(f"{source}: 'env_set' must map worlds to algorithms to config keys")
+    out = {}
+    for env, per_algo in env_set.items():
+        try:
+            name = canonical_env(env) if isinstance(env, str) else None
+        except ValueError:
+            name = None
+        if name not in envs:
+            raise UsageError(f"{source}: env_set.{env}: no such world in the study ({', '.join(envs)})")
+        if not isinstance(per_algo, dict) or not all(
+            isinstance(mapping, dict) and all(isinstance(k, str) for k in mapping) for mapping in per_algo.values()
+        ):
+            raise UsageError(f"{source}: env_set.{env} must map algorithms to mappings of config keys")
+        unknown = [
+            entry for entry in per_algo if entry not in algos and not any(a.partition("@")[0] == entry for a in algos)
+        ]
+        if unknown:
+            raise UsageError(
+                f"{source}: env_set.{env}.{unknown[0]}: no such algorithm in the study ({', '.join(algos)})"
+            )
+        out[name] = per_algo
+    return out
 
 
 def _with_choices(spec: dict, source: str, algos: list[str], trials: list[Trial]) -> list[Trial]:
