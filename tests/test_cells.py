@@ -3,6 +3,8 @@ paths, and environments it refuses."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -52,6 +54,7 @@ def test_point_maze_cells_agree_with_the_maze_itself():
     robotics = pytest.importorskip("gymnasium_robotics")
     gym.register_envs(robotics)
     env = gym.make("PointMaze_UMaze-v3", maze_map=U_MAZE)
+    Path(env.unwrapped.tmp_xml_file_path).unlink()  # the library's model file, loaded already
     maze = env.unwrapped.maze
     cells = CellMap.of_env(env)
     assert cells.n_cells == 7 and cells.cell_size == maze.maze_size_scaling

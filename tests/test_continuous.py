@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -75,6 +76,7 @@ def test_episodes_step_exactly_as_the_environment_steps_them():
         stepped = batch.step(np.repeat(action[None], 2, axis=0), np.array([0, 2]))
         assert (stepped == expected).all() and (single.step_one(action) == expected).all()
     assert (batch.obs[1] == np.r_[start, 0.0, 0.0]).all()  # a copy not stepped stays where it was
+    assert not Path(env.tmp_xml_file_path).exists()  # the maze's model file, once loaded, is not left behind
 
 
 def test_cells_are_the_mazes_own_and_draws_follow_its_reset_distribution():

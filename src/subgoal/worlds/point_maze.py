@@ -20,6 +20,7 @@ import contextlib
 import io
 import math
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 
@@ -90,9 +91,14 @@ def make_point_maze_env(layout: Layout):
     """The Gymnasium-Robotics environment of a continuous world's layout."""
     gym = _gym()
     if layout.name in NATIVE:
-        return gym.make(layout.name, continuing_task=False).unwrapped
-    maze_map = layout.walls.astype(int).tolist()
-    return gym.make("PointMaze_UMaze-v3", maze_map=maze_map, continuing_task=False).unwrapped
+        env = gym.make(layout.name, continuing_task=False).unwrapped
+    else:
+        maze_map = layout.walls.astype(int).tolist()
+        env = gym.make("PointMaze_UMaze-v3", maze_map=maze_map, continuing_task=False).unwrapped
+    # The maze's MuJoCo model is written to a file in the temporary folder and loaded from it; the
+    # library leaves the file behind, one for every environment made.
+    Path(env.tmp_xml_file_path).unlink(missing_ok=True)
+    return env
 
 
 def _step_limit(cells: CellMap) -> int:
