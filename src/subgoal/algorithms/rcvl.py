@@ -187,7 +187,11 @@ class VicinityProposer:
         if cfg.exclude_stack:
             excluded.update(int(self.world.goal_cell(entry)) for entry in ctx.stack)
         if excluded and len(candidates):
-            candidates = candidates[~np.isin(candidates // N_DIRS, list(excluded))]
+            cells = candidates // N_DIRS
+            keep = cells != excluded.pop()
+            for cell in excluded:  # a handful of cells: np.isin's set machinery costs ~40 µs a call
+                keep &= cells != cell
+            candidates = candidates[keep]
         if len(candidates) == 0:  # an unknown vicinity: ask the actor; at test a wall proposal is not repeated
             return actor_proposal(self.high, state, target, ctx, lambda sg: sg < 0)
         if acts_now(cfg.memory_search, ctx.train):

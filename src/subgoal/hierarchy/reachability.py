@@ -7,6 +7,8 @@ FourRooms 51x51), however many runs were recorded.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from subgoal.worlds.core import World
@@ -35,7 +37,7 @@ class ReachabilityIndex:
         poses = np.asarray(poses, dtype=np.int64)
         if len(poses) < 2:
             return
-        i, j = np.triu_indices(len(poses), k=1)
+        i, j = _pairs(len(poses))
         s = poses[i]
         g = self.world.goal_of_pose(poses[j])
         keep = self.world.goal_of_pose(s) != g  # a state trivially reaches itself
@@ -49,3 +51,11 @@ class ReachabilityIndex:
         if state["bits"].shape != self.bits.shape:
             raise ValueError("reachability index of another world")
         self.bits[...] = state["bits"]
+
+
+@functools.lru_cache(maxsize=64)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every index pair i < j of n (runs are a few poses long: the same few lengths recur)."""
+    i, j = np.triu_indices(n, k=1)
+    i.flags.writeable = j.flags.writeable = False
+    return i, j
