@@ -1,7 +1,8 @@
 """Where the published peers rows come from: every archived trial ran exactly the configuration its
 study file defines today (the algorithm's defaults, sized to the world, the study's own keys), so
 no option of a row was set by hand; a row that runs a chosen option has the record of a choice
-made on validation draws in the archive's ``choices/`` (written by ``subgoal choose --out``)."""
+made on validation draws in the archive's ``choices/`` (written by ``subgoal choose --out``). And
+every study's archived trials: none moved by a default changed after it ran, but for the known list."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import pytest
 from subgoal.experiments.config import to_dict
 from subgoal.experiments.reports.study_report import load_study_dir
 from subgoal.experiments.setup import load_run_config
-from subgoal.experiments.studies.executors import trial_dir
+from subgoal.experiments.studies.executors import agent_differences, trial_dir
 
 PEERS = Path(__file__).resolve().parents[1] / "results" / "runs" / "studies" / "peers"
 ARCHIVED = sorted(p.name for p in (PEERS / "trials").iterdir()) if (PEERS / "trials").is_dir() else []
@@ -51,3 +52,23 @@ def test_an_archived_options_sweep_tried_exactly_the_study_s_candidates_on_both_
     for c in sweep["candidates"]:
         assert c["validation"]["stream"] == "validation" and "stream" not in c["test"]
         assert c["validation"]["seed"] == c["test"]["seed"] == trial.seed
+
+
+STUDIES = PEERS.parent
+KNOWN_DIFFERENCES = Path(__file__).parent / "data" / "archived-differences.txt"
+
+
+def test_no_default_changes_under_an_archived_trial_unseen():
+    """Every archived trial of every study ran its study's configuration as resolved today but for
+    the differences listed in tests/data/archived-differences.txt: older default changes, which the
+    study reports name. A new default that moves an archived trial fails here until the studies that
+    ran the old value set it (``set``, ``algo_set``, ``env_set``)."""
+    found = []
+    for study_dir in sorted(p for p in STUDIES.iterdir() if (p / "study.yaml").is_file()):
+        study = load_study_dir(study_dir)
+        for trial in study.trials:
+            path = trial_dir(study_dir, trial)
+            if (path / "config.yaml").is_file():
+                found += [f"{study_dir.name} {path.name} {d}" for d in agent_differences(path, trial.config())]
+    known = KNOWN_DIFFERENCES.read_text().splitlines()
+    assert sorted(found) == known, {"new": sorted(set(found) - set(known)), "gone": sorted(set(known) - set(found))}
