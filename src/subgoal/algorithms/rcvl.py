@@ -187,8 +187,7 @@ class VicinityProposer:
         if cfg.exclude_stack:
             excluded.update(int(self.world.goal_cell(entry)) for entry in ctx.stack)
         if excluded and len(candidates):
-            cells = candidates // N_DIRS
-            keep = cells != excluded.pop()
+            cells, keep = candidates // N_DIRS, np.ones(len(candidates), dtype=bool)
             for cell in excluded:  # a handful of cells: np.isin's set machinery costs ~40 µs a call
                 keep &= cells != cell
             candidates = candidates[keep]

@@ -294,6 +294,7 @@ def _env_set(spec: dict, source: str, algos: list[str], envs: list[str]) -> dict
     env_set = spec.get("env_set") or {}
     if not isinstance(env_set, dict):
         raise UsageError(f"{source}: 'env_set' must map worlds to algorithms to config keys")
+    names = {*algos, *(entry.partition("@")[0] for entry in algos)}  # an entry, or its algorithm
     out = {}
     for env, per_algo in env_set.items():
         try:
@@ -306,9 +307,7 @@ def _env_set(spec: dict, source: str, algos: list[str], envs: list[str]) -> dict
             isinstance(mapping, dict) and all(isinstance(k, str) for k in mapping) for mapping in per_algo.values()
         ):
             raise UsageError(f"{source}: env_set.{env} must map algorithms to mappings of config keys")
-        unknown = [
-            entry for entry in per_algo if entry not in algos and not any(a.partition("@")[0] == entry for a in algos)
-        ]
+        unknown = [entry for entry in per_algo if entry not in names]
         if unknown:
             raise UsageError(
                 f"{source}: env_set.{env}.{unknown[0]}: no such algorithm in the study ({', '.join(algos)})"
