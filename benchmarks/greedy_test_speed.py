@@ -1,17 +1,20 @@
-"""A hierarchy's greedy test as the library runs it, against a torch actor, a low-level forward pass
-a step and a memory search a proposal.
+"""A hierarchy's greedy test as the library runs it, against its episodes one at a time and against
+a torch actor, a low-level forward pass a step and a memory search a proposal.
 
     python benchmarks/greedy_test_speed.py [--run RUN_DIR] [--episodes 1000] [--repeats 3]
 
 Tests a trained run (``--run``: an RCVL run on Spiral-21x21, whose greedy episodes search the
 vicinity memory at every proposal, or an LRGP run, which proposes hundreds of times an episode) on
-``--episodes`` of its test draws, alternately as the library runs it and with its savings switched
-off: the high level's actor run as a torch module for each proposal, ``GoalDDQN.act`` computing its
-Q row at every step, and the vicinity memory keeping at most 64 breadth-first searches. Without
-``--run`` it first trains RCVL on FourRooms-15x15 for ``--train`` episodes (seed 0, defaults).
-Prints the median seconds of each way over ``--repeats``, their ratio, and whether the two tests'
-results agree to the last digit (they must: the savings are exact). One torch thread, one BLAS
-thread. Machine-dependent: compare the ratio.
+``--episodes`` of its test draws, in turn: as the library runs it (the episodes in lock step, their
+reads in shared calls: ``hierarchy/lockstep.py``); one episode after another; and one after
+another with the other savings switched off as well: the high level's actor run as a torch module
+for each proposal, the low level computing its Q row at every step, and the vicinity memory
+keeping at most 64 breadth-first searches. Without ``--run`` it first trains RCVL on
+FourRooms-15x15 for ``--train`` episodes (seed 0, defaults). Prints the median seconds of each way
+over ``--repeats``, the ratios, and whether the tests' results agree to the last digit (the
+savings are exact; the lock step's batched products round unlike single rows', so a decision
+within float32 rounding of a tie could part). One torch thread, one BLAS thread.
+Machine-dependent: compare the ratios.
 """
 
 from __future__ import annotations
@@ -20,15 +23,17 @@ import argparse
 import statistics
 import tempfile
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 
 import numpy as np
 import torch
 from threadpoolctl import threadpool_limits
 
 import subgoal
+from subgoal.algorithms import hierarchical
 from subgoal.experiments.machine import machine
 from subgoal.hierarchy import vicinity
+from subgoal.hierarchy.lockstep import alone
 from subgoal.learners.ddqn import GoalDDQN
 from subgoal.learners.sac import GoalSAC
 
@@ -37,7 +42,7 @@ from subgoal.learners.sac import GoalSAC
 def without_savings(run):
     """A torch actor, a forward pass for every ``act`` and at most 64 searches kept: what the test
     cost before."""
-    remembered_act, kept, numpy_propose = GoalDDQN.act, vicinity.SEARCH_CACHE_BYTES, GoalSAC.propose
+    known_q, kept, numpy_propose = GoalDDQN.known_q, vicinity.SEARCH_CACHE_BYTES, GoalSAC.propose
 
     @torch.no_grad()
     def propose(self, state, goal, deterministic, noise=None):
@@ -52,19 +57,23 @@ def without_savings(run):
             return -1, grid
         return (cell * 4 + int(coords[2]) if self.world.goal_mode == "pose" else cell), grid
 
-    def act(self, pose, goal, exclude=frozenset()):
-        q = self._numpy_q(pose, goal)
-        if exclude and len(exclude) < q.shape[-1]:
-            q = q.copy()
-            q[list(exclude)] = -np.inf
-        return int(np.argmax(q))
-
-    GoalDDQN.act, GoalSAC.propose = act, propose
+    GoalDDQN.known_q, GoalSAC.propose = lambda self, pose, goal: None, propose
     vicinity.SEARCH_CACHE_BYTES = 64 * 4 * run._trainer.world.n_cells
     try:
         yield
     finally:
-        GoalDDQN.act, vicinity.SEARCH_CACHE_BYTES, GoalSAC.propose = remembered_act, kept, numpy_propose
+        GoalDDQN.known_q, vicinity.SEARCH_CACHE_BYTES, GoalSAC.propose = known_q, kept, numpy_propose
+
+
+@contextmanager
+def one_at_a_time():
+    """The test's episodes run one after the other, each read its own call."""
+    together = hierarchical.in_lock_step
+    hierarchical.in_lock_step = lambda episodes: [alone(e) for e in episodes]
+    try:
+        yield
+    finally:
+        hierarchical.in_lock_step = together
 
 
 def main() -> None:
@@ -83,26 +92,36 @@ def main() -> None:
             result = run.evaluate(episodes=args.episodes)
             return time.perf_counter() - start, repr({k: v for k, v in result.items() if "wall" not in k})  # nan == nan
 
-        times: dict[str, list[float]] = {"kept": [], "recomputed": []}
+        @contextmanager
+        def before():
+            with one_at_a_time(), without_savings(run):
+                yield
+
+        ways = {"before": before, "one at a time": one_at_a_time, "library": nullcontext}
+        times: dict[str, list[float]] = {name: [] for name in ways}
         results = {}
         for _ in range(args.repeats):
-            seconds, results["kept"] = timed()
-            times["kept"].append(seconds)
-            with without_savings(run):
-                seconds, results["recomputed"] = timed()
-            times["recomputed"].append(seconds)
-    kept, recomputed = (statistics.median(times[k]) for k in ("kept", "recomputed"))
+            for name, way in ways.items():
+                with way():
+                    seconds, results[name] = timed()
+                times[name].append(seconds)
+    median = {name: statistics.median(t) for name, t in times.items()}
     print(machine())
     print(f"{run.config.algo} on {run.config.env}, {args.episodes} test episodes, medians of {args.repeats}")
     print("| test | seconds | ms per episode |")
     print("|---|---|---|")
     for name, label in (
-        ("recomputed", "torch actor, a Q row a step, 64 searches kept"),
-        ("kept", "numpy actor, Q rows remembered, every search kept"),
+        ("before", "one episode at a time; torch actor, a Q row a step, 64 searches kept"),
+        ("one at a time", "one episode at a time; numpy actor, Q rows remembered, every search kept"),
+        ("library", "in lock step; numpy actor, Q rows remembered, every search kept"),
     ):
-        seconds = statistics.median(times[name])
-        print(f"| {label} | {seconds:.2f} | {1000 * seconds / args.episodes:.2f} |")
-    print(f"ratio {recomputed / kept:.2f}x; results identical: {results['kept'] == results['recomputed']}")
+        print(f"| {label} | {median[name]:.2f} | {1000 * median[name] / args.episodes:.2f} |")
+    print(
+        f"savings {median['before'] / median['one at a time']:.2f}x, results identical: "
+        f"{results['before'] == results['one at a time']}; "
+        f"lock step {median['one at a time'] / median['library']:.2f}x, "
+        f"results identical: {results['one at a time'] == results['library']}"
+    )
 
 
 if __name__ == "__main__":

@@ -81,8 +81,9 @@ def excess(
     optimal = oracle.steps(starts, goals)
     horizon = trainer.cfg.agent.low_horizon
     taken, planned, best, runs, wins = [], [], [], [], 0
-    for s, g, opt in zip(starts.tolist(), goals.tolist(), optimal.tolist()):
-        record = algo.runner.run(s, g, 0.0, train=False, test_rng=rng)  # as Algorithm.test, draw for draw
+    streams = rng.spawn(episodes)  # as Algorithm.test: each episode its own stream
+    for s, g, opt, stream in zip(starts.tolist(), goals.tolist(), optimal.tolist(), streams):
+        record = algo.runner.run(s, g, 0.0, train=False, test_rng=stream)
         if not record.success:
             continue
         wins += 1
@@ -122,7 +123,7 @@ def decisions(run: Path, episodes: int, draws_offset: int, decide: dict) -> dict
 
     def recording_propose(state, target, ctx):
         scored.clear()
-        choice = propose(state, target, ctx)
+        choice = yield from propose(state, target, ctx)
         if scored:  # the vicinity answered (the actor answers an empty one)
             seen.append((state, target, *scored[0][:1], choice[0], scored[0][1]))
         return choice
@@ -130,8 +131,8 @@ def decisions(run: Path, episodes: int, draws_offset: int, decide: dict) -> dict
     proposer.high.q_values, proposer.propose = recording_score, recording_propose
     rng = np.random.default_rng([trainer.cfg.seed + draws_offset, TEST_STREAM])
     starts, goals = world.sample_start_goal(rng, episodes)
-    for s, g in zip(starts.tolist(), goals.tolist()):
-        algo.runner.run(s, g, 0.0, train=False, test_rng=rng)
+    for s, g, stream in zip(starts.tolist(), goals.tolist(), rng.spawn(episodes)):
+        algo.runner.run(s, g, 0.0, train=False, test_rng=stream)
     margin = trainer.cfg.agent.step_tiebreak_margin
     coverage, ranking, sizes, picked_best, best_in_margin = [], [], [], 0, []
     for state, target, candidates, chosen, q in seen:

@@ -37,15 +37,15 @@ def main() -> None:
     for run in args.runs:
         trainer = Trainer.load(run, quiet=True)
         agent, runner = trainer.cfg.agent, trainer.algo.runner
-        run_episode = runner.run
+        episode = runner.episode
         stalled = []
 
-        def counted(*a, run_episode=run_episode, stalled=stalled, **k):
-            record = run_episode(*a, **k)
+        def counted(*a, episode=episode, stalled=stalled, **k):
+            record = yield from episode(*a, **k)
             stalled.append(not record.success and record.low_runs == 0)
             return record
 
-        runner.run = counted
+        runner.episode = counted
         for factor in args.factors:
             agent.test_budget_factor = factor
             budget = agent.proposal_budget(train=False)

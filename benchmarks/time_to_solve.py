@@ -20,6 +20,12 @@ agent with its gradient steps switched off, seconds per environment step, times 
 environment steps. With the low level's steps in a second process the floor is the larger of the
 two processes' shares (low steps; high steps and the rest), else their sum. The protocol's
 evaluations (about 1 ms per training episode) are in the time, not in the floor.
+
+Then where each seed's time went, measured in the run's main process: its training episodes
+(of them, the calls that run the gradient steps: the high level's steps, and the low level's
+or, with a second process, the wait for them), the protocol's evaluations, checkpoints and the rest
+(logs); beside it the floor's parts: the low level's gradient steps, the high level's, the
+episodes' other work.
 """
 
 from __future__ import annotations
@@ -29,10 +35,11 @@ import math
 import statistics
 import tempfile
 import time
+from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
-from hierarchy_speed import run_flops  # this folder: the scripts run as files
+from hierarchy_speed import run_flops, timed  # this folder: the scripts run as files
 from train_speed import matmul_gflops
 
 from subgoal.experiments.config import parse_set
@@ -82,13 +89,45 @@ def acting_seconds_per_step(algo, episode: int, episodes: int = 200) -> float:
         learners.update = update
 
 
-def run_floor(algo, env_steps: int, episode: int, two_processes: bool, rate: float) -> float:
-    """The run's floor in seconds (see the module's docstring)."""
+def floor_parts(algo, env_steps: int, episode: int, rate: float) -> dict[str, float]:
+    """The floor's parts in seconds: the low level's gradient steps, the high level's, the rest
+    of the training episodes' work (see the module's docstring)."""
     low, high = run_flops(algo)
-    rest = env_steps * acting_seconds_per_step(algo, episode)
+    return {"low": low / rate, "high": high / rate, "rest": env_steps * acting_seconds_per_step(algo, episode)}
+
+
+def run_floor(parts: dict[str, float], two_processes: bool) -> float:
+    """The run's floor in seconds: with the low level's steps in a second process the larger of
+    the two processes' shares, else their sum."""
     if two_processes:
-        return max(low / rate, high / rate + rest)
-    return (low + high) / rate + rest
+        return max(parts["low"], parts["high"] + parts["rest"])
+    return sum(parts.values())
+
+
+def time_spent(trainer: Trainer) -> dict[str, float]:
+    """Wraps the trainer's parts in timers; the returned table fills as it trains (seconds; for the
+    evaluation and the checkpoint, also the last one's under ``"last ..."``)."""
+    spent: dict[str, float] = defaultdict(float)
+    algo = trainer.algo
+    algo.train_episode = timed(spent, "episodes", algo.train_episode)
+    learners = algo.learners if algo.hierarchical else algo.q
+    learners.update = timed(spent, "updates", learners.update)
+    if algo.hierarchical:
+        learners.high.update = timed(spent, "high steps", learners.high.update)
+
+    def keeping_the_last(name: str, fn):
+        def wrapper(*args):
+            tic = time.perf_counter()
+            out = fn(*args)
+            spent[f"last {name}"] = time.perf_counter() - tic
+            spent[name] += spent[f"last {name}"]
+            return out
+
+        return wrapper
+
+    trainer._evaluate_and_log = keeping_the_last("evaluations", trainer._evaluate_and_log)
+    trainer._checkpoint = keeping_the_last("checkpoints", trainer._checkpoint)
+    return spent
 
 
 def time_to_solve(task: Task, seed: int, check_every: int, root: Path, overrides: dict, rate: float) -> dict | None:
@@ -104,13 +143,26 @@ def time_to_solve(task: Task, seed: int, check_every: int, root: Path, overrides
     )
     out = root / f"{task.algo}-s{seed}"
     trainer = Trainer.create(cfg, out, quiet=True)
+    spent = time_spent(trainer)
     result = trainer.train(stop_when=task.solved)
     if not task.solved(result):
         return None
     earlier = [read_json(out / f"test-ep{e}.json") for e in checks if e < result["episodes_trained"]]
     train_seconds = result["wall_seconds"] - sum(t["test_wall_seconds"] for t in earlier)
-    floor = run_floor(trainer.algo, result["env_steps"], trainer.episode, cfg.protocol.update_process, rate)
-    return {"episodes": result["episodes_trained"], "seconds": train_seconds, "floor": floor, **result}
+    spent = dict(spent)  # the floor's measurement below runs training episodes too
+    for part in ("evaluations", "checkpoints"):  # the run's time ends before its last evaluation
+        spent[part] -= spent.pop(f"last {part}", 0.0)
+    parts = floor_parts(trainer.algo, result["env_steps"], trainer.episode, rate)
+    floor = run_floor(parts, cfg.protocol.update_process)
+    spent["other"] = train_seconds - spent["episodes"] - spent["evaluations"] - spent["checkpoints"]
+    return {
+        "episodes": result["episodes_trained"],
+        "seconds": train_seconds,
+        "floor": floor,
+        "parts": parts,
+        "spent": spent,
+        **result,
+    }
 
 
 def main() -> None:
@@ -142,6 +194,14 @@ def main() -> None:
                     f"{hit['env_steps']} env steps (test success {hit['success_rate']:.3f}, "
                     f"steps/optimal {hit['steps_over_optimal']:.3f}); floor {hit['floor']:.1f} s, "
                     f"time / floor {hit['seconds'] / hit['floor']:.2f}"
+                )
+                spent, parts = hit["spent"], hit["parts"]
+                print(
+                    f"    time: episodes {spent['episodes']:.1f} s (in their update calls {spent['updates']:.1f} s, "
+                    f"of it the high level's steps {spent.get('high steps', 0.0):.1f} s), "
+                    f"evaluations {spent['evaluations']:.1f} s, checkpoints {spent['checkpoints']:.1f} s, "
+                    f"other {spent['other']:.1f} s; floor: low steps {parts['low']:.1f} s, "
+                    f"high steps {parts['high']:.1f} s, rest {parts['rest']:.1f} s"
                 )
             medians[name] = statistics.median(seconds)
             print(f"  median {medians[name]:.1f} s over {len(seeds)} seeds")

@@ -8,6 +8,7 @@ import pytest
 
 from subgoal.algorithms.rcvl import RCVL, PreliminaryConfig, RCVLConfig, value_estimated_targets
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord, HighChain
+from subgoal.hierarchy.lockstep import alone, done
 from subgoal.hierarchy.low_run import LowLevel, LowRun
 from subgoal.hierarchy.memory_paths import MemoryPaths
 from subgoal.hierarchy.reachability import ReachabilityIndex
@@ -105,16 +106,40 @@ class OptimalLow:
         return int(np.argmin(self.oracle.steps(nexts, np.full(3, goal))))
 
 
+class ScriptedLearner:
+    """What a ``LowLevel`` reads of its learner, for a scripted policy ``act(pose, goal)``: Q rows
+    with 1 on its action and 0 elsewhere, never kept."""
+
+    def __init__(self, act):
+        self.act = act
+
+    def known_q(self, pose, goal):
+        return None
+
+    def remember_q(self, pose, goal, q):
+        return q
+
+    def numpy_q(self, pose, goal):
+        q = np.zeros(3, dtype=np.float32)
+        q[self.act(pose, goal)] = 1.0
+        return q
+
+
+def script_low(algo, act):
+    """The agent's low runs follow ``act(pose, goal)``; its learner's values stay its network's."""
+    algo.low_level.learner = ScriptedLearner(act)
+
+
 def test_low_run_budget_forward_and_steps():
     world = World(resolve_layout("Empty-15x15"))
-    low = OptimalLow(world)
+    low = ScriptedLearner(OptimalLow(world).act)
     start, far = world.pose_id(0, 0, 0), world.pose_id(14, 14, 0)
     run = LowLevel(world, low, 4, "forward").run(start, far, 120)
     assert run.actions.count(FORWARD) <= 4 and len(run.actions) <= 8 and not run.achieved
     assert run.actions.count(FORWARD) == 4 or len(run.actions) == 8
     run = LowLevel(world, low, 4, "steps").run(start, far, 120)
     assert len(run.actions) == 4
-    spinner = type("Spin", (), {"act": lambda self, p, g: TURN_LEFT})()  # never moves: stops at 2 H_l actions
+    spinner = ScriptedLearner(lambda p, g: TURN_LEFT)  # never moves: stops at 2 H_l actions
     run = LowLevel(world, spinner, 4, "forward").run(start, far, 120)
     assert len(run.actions) == 8 and run.poses[-1] == world.pose_id(0, 0, 0)
     near = world.pose_id(2, 0, 0)
@@ -131,14 +156,14 @@ def make_rcvl(world_name="Empty-15x15", **kw):
 
 def test_goal_stack_pops_in_order_and_penalises_illegal_proposals():
     algo, world = make_rcvl()
-    algo.learners.low.act = OptimalLow(world).act
+    script_low(algo, OptimalLow(world).act)
     start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
     sg1, sg2 = world.pose_id(8, 0, 0), world.pose_id(4, 0, 0)
     script = iter([(start, -1), (sg1, -1), (sg2, -1)])  # first an illegal one (the current cell)
 
     def propose(state, target, ctx):
         subgoal, _ = next(script)
-        return subgoal, int(algo.learners.high.grid_ids([subgoal])[0])
+        return done((subgoal, int(algo.learners.high.grid_ids([subgoal])[0])))
 
     algo.proposer.propose = propose
     for a, b in ((start, sg2), (sg2, sg1), (sg1, goal)):  # each leg known reachable
@@ -164,26 +189,26 @@ def test_subgoal_choice_takes_the_best_candidate_and_falls_back():
     scores = {cands[0]: -3.0, cands[1]: -1.5, cands[2]: -2.0}
     algo.learners.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
     state = world.pose_id(0, 0, 0)
-    assert algo.proposer.propose(state, target, EpisodeContext(True, [target]))[0] == cands[1]
+    assert alone(algo.proposer.propose(state, target, EpisodeContext(True, [target])))[0] == cands[1]
     calls = []
     answers = iter([(-1, 5), (7, 0)])
     algo.learners.high.propose = lambda s, g, deterministic, noise=None: (
         calls.append((deterministic, noise)) or next(answers)
     )
     ctx = EpisodeContext(False, [world.pose_id(3, 3, 0)], np.random.default_rng(0))
-    assert algo.proposer.propose(state, world.pose_id(3, 3, 0), ctx) == (-1, 5)
-    assert algo.proposer.propose(state, world.pose_id(3, 3, 0), ctx) == (7, 0)
+    assert alone(algo.proposer.propose(state, world.pose_id(3, 3, 0), ctx)) == (-1, 5)
+    assert alone(algo.proposer.propose(state, world.pose_id(3, 3, 0), ctx)) == (7, 0)
     assert calls[0] == (True, None)  # deterministic fallback at test time
     assert calls[1][0] and calls[1][1] is not None  # after a wall, a perturbed one
     on_cell = world.pose_id(10, 9, 3)  # the current state's cell is never proposed
-    assert algo.proposer.propose(on_cell, target, EpisodeContext(True, [target]))[0] == cands[2]
+    assert alone(algo.proposer.propose(on_cell, target, EpisodeContext(True, [target])))[0] == cands[2]
     # nor a candidate on the cell of a stack entry (exclude_stack), nor one a stuck run failed towards
-    assert algo.proposer.propose(state, target, EpisodeContext(True, [target, cands[1]]))[0] == cands[2]
+    assert alone(algo.proposer.propose(state, target, EpisodeContext(True, [target, cands[1]])))[0] == cands[2]
     ctx = EpisodeContext(True, [target])
     ctx.avoid.add((state, cands[1] // N_DIRS))
-    assert algo.proposer.propose(state, target, ctx)[0] == cands[2]
+    assert alone(algo.proposer.propose(state, target, ctx))[0] == cands[2]
     algo.cfg.exclude_stack = False
-    assert algo.proposer.propose(state, target, EpisodeContext(True, [target, cands[1]]))[0] == cands[1]
+    assert alone(algo.proposer.propose(state, target, EpisodeContext(True, [target, cands[1]])))[0] == cands[1]
 
 
 @pytest.mark.parametrize(
@@ -206,7 +231,7 @@ def test_step_tiebreak_prefers_the_shorter_walk_among_near_best_candidates(mode,
     state = world.pose_id(0, 0, 0)
     for train, pick in zip((True, False), picks):
         ctx = EpisodeContext(train, [target], None if train else np.random.default_rng(0))
-        assert algo.proposer.propose(state, target, ctx)[0] == cands[pick]
+        assert alone(algo.proposer.propose(state, target, ctx))[0] == cands[pick]
 
 
 def test_memory_paths_add_up_the_cheapest_one_run_legs_of_the_memory():
@@ -252,13 +277,13 @@ def test_step_estimate_memory_ranks_the_long_leg_by_the_memory_paths():
 
     algo.learners.low.expected_steps = expected_steps
     ctx = EpisodeContext(True, [target])
-    assert algo.proposer.propose(state, target, ctx)[0] == cands[1]  # 4 + 4 through the memory: 8 < 12
+    assert alone(algo.proposer.propose(state, target, ctx))[0] == cands[1]  # 4 + 4 through the memory: 8 < 12
     algo.cfg.step_estimate = "low"
-    assert algo.proposer.propose(state, target, ctx)[0] == cands[0]
+    assert alone(algo.proposer.propose(state, target, ctx))[0] == cands[0]
     algo.cfg.step_estimate = "memory"
     vicinity.bits[...] = 0  # a memory without the way there: the low level's read for the unknown
     vicinity.add([cell(10, 10)] * 2, cands)
-    assert algo.proposer.propose(state, target, ctx)[0] == cands[0]
+    assert alone(algo.proposer.propose(state, target, ctx))[0] == cands[0]
 
 
 @pytest.mark.parametrize("mode, picks", [("never", (0, 0)), ("test", (0, 1)), ("always", (1, 1))])
@@ -282,19 +307,22 @@ def test_memory_search_keeps_the_candidates_the_memory_leads_to_in_fewest_steps(
     algo.learners.high.q_values = lambda s, c, g, which: np.array([scores[int(x)] for x in c])
     for train, pick in zip((True, False), picks):
         ctx = EpisodeContext(train, [target], None if train else np.random.default_rng(0))
-        assert algo.proposer.propose(state, target, ctx)[0] == cands[pick]
+        assert alone(algo.proposer.propose(state, target, ctx))[0] == cands[pick]
     far = world.pose_id(0, 14, 0)  # a state the memory leads nowhere from: the critic ranks them all
     ctx = EpisodeContext(False, [target], np.random.default_rng(0))
-    assert algo.proposer.propose(far, target, ctx)[0] == cands[0]
+    assert alone(algo.proposer.propose(far, target, ctx))[0] == cands[0]
 
 
-class Preferences:
-    """A scripted low policy with a fixed order of preference, forward first."""
+class Preferences(ScriptedLearner):
+    """A scripted low learner with a fixed order of preference: forward, then left, then right."""
 
-    order = (FORWARD, TURN_LEFT, TURN_RIGHT)
+    def __init__(self):
+        super().__init__(None)
 
-    def act(self, pose, goal, exclude=frozenset()):
-        return next((a for a in self.order if a not in exclude), self.order[0])
+    def numpy_q(self, pose, goal):
+        q = np.zeros(3, dtype=np.float32)
+        q[FORWARD], q[TURN_LEFT], q[TURN_RIGHT] = 3.0, 2.0, 1.0
+        return q
 
 
 def test_a_greedy_run_that_breaks_loops_leaves_the_wall_its_greedy_action_runs_into():
@@ -355,7 +383,7 @@ def test_expected_steps_reads_the_low_value_as_steps():
     for gamma, d in ((1.0, np.array([1.0, 2.0, 7.0])), (0.9, np.array([1.0, 3.0, 12.0]))):
         algo.learners.low.cfg.gamma = gamma
         value = -(1 - gamma ** (d - 1)) / (1 - gamma) if gamma < 1 else -(d - 1)  # -1 a step, 0 arriving
-        algo.learners.low._numpy_q = lambda poses, goals, v=value: np.stack([v - 1, v, v - 2], axis=1)
+        algo.learners.low.numpy_q = lambda poses, goals, v=value: np.stack([v - 1, v, v - 2], axis=1)
         np.testing.assert_allclose(algo.learners.low.expected_steps([0, 1, 2], [3, 4, 5]), d, rtol=1e-6)
 
 
@@ -379,7 +407,7 @@ def test_shortcut_drops_the_subgoals_above_the_deepest_entry_reachable_now():
 )
 def test_shortcut_modes_say_when_it_is_taken(mode, calls):
     algo, world = make_rcvl(shortcut=mode)
-    algo.learners.low.act = OptimalLow(world).act
+    script_low(algo, OptimalLow(world).act)
     start, goal = world.pose_id(0, 0, 0), world.pose_id(3, 0, 0)
     algo.learners.reachable.add_run([start, goal])
     seen = []
@@ -394,9 +422,7 @@ def test_a_stuck_test_run_fails_or_goes_round_its_target(retry):
     algo, world = make_rcvl(retry_stuck=retry)
     optimal = OptimalLow(world)
     start, goal, detour = world.pose_id(0, 0, 0), world.pose_id(3, 0, 0), world.pose_id(1, 1, 0)
-    algo.learners.low.act = lambda pose, target: (
-        TURN_LEFT if (pose, target) == (start, goal) else optimal.act(pose, target)
-    )
+    script_low(algo, lambda pose, target: TURN_LEFT if (pose, target) == (start, goal) else optimal.act(pose, target))
     for a, b in ((start, goal), (start, detour), (detour, goal)):
         algo.learners.reachable.add_run([a, b])
     algo.proposer.vicinity.add([goal // N_DIRS], [detour])
@@ -417,10 +443,10 @@ def test_a_greedy_episode_back_where_it_was_breaks_the_loop_at_the_run_that_fell
         (ahead, detour): detour,
         (detour, goal): goal,
     }
-    algo.low_level.run = lambda s, t, *_, **__: LowRun([s, legs[s, t]], [FORWARD], legs[s, t] in (t, detour))
+    algo.low_level.walk = lambda s, t, *_, **__: done(LowRun([s, legs[s, t]], [FORWARD], legs[s, t] in (t, detour)))
     runner = algo.runner
     runner.one_run_away = lambda state, target, ctx: (state, runner._cell(target)) not in ctx.avoid
-    algo.proposer.propose = lambda state, target, ctx: (detour, int(algo.learners.high.grid_ids([detour])[0]))
+    algo.proposer.propose = lambda state, target, ctx: done((detour, int(algo.learners.high.grid_ids([detour])[0])))
     rec = runner.run(start, goal, eps=0.0, train=False, test_rng=np.random.default_rng(0))
     if retry:  # back at the start: (ahead -> goal) marked; back ahead: (start -> goal) marked; then the detour
         assert rec.success and rec.proposals == 1
@@ -437,7 +463,7 @@ def test_preliminary_acquisition_round_and_flat_shapes():
             preliminary=PreliminaryConfig(samples=1, repetitions=4, flat=flat, low_learning=False),
             epsilon=EpsilonConfig(eps_max=0.0, eps_min=0.0),
         )
-        algo.learners.low.act = OptimalLow(world).act
+        script_low(algo, OptimalLow(world).act)
         seen = []
         algo.proposer.vicinity.add_solution = lambda sol, r, sym, seen=seen: seen.append(list(sol))
         start, goal = world.sample_start_goal(np.random.default_rng(np.random.SeedSequence(0).spawn(4)[0]))
@@ -523,11 +549,13 @@ def test_value_estimation_targets_replace_returns_where_the_critic_rates_the_det
 @pytest.mark.parametrize("match,steps", [("pose", 20), ("cell", 12)])
 def test_subgoals_reached_by_pose_or_by_cell(match, steps):
     algo, world = make_rcvl(subgoal_match=match, shortcut="never")
-    algo.learners.low.act = OptimalLow(world).act
+    script_low(algo, OptimalLow(world).act)
     start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
     sg1, sg2 = world.pose_id(8, 0, 2), world.pose_id(4, 0, 2)  # waypoints facing the wrong way
     script = iter([sg1, sg2])
-    algo.proposer.propose = lambda s, t, ctx: (lambda x: (x, int(algo.learners.high.grid_ids([x])[0])))(next(script))
+    algo.proposer.propose = lambda s, t, ctx: (lambda x: done((x, int(algo.learners.high.grid_ids([x])[0]))))(
+        next(script)
+    )
     # by pose a run stops after its 4th forward move, before the turns: another run turns round
     for a, b in (
         (start, sg2),
@@ -549,7 +577,7 @@ def test_subgoals_reached_by_pose_or_by_cell(match, steps):
 def test_the_proposal_budget_of_a_greedy_episode(factor):
     """H_h bounds a training episode; a greedy one ``test_budget_factor`` times H_h."""
     algo, world = make_rcvl(high_horizon=4, test_budget_factor=factor)
-    algo.proposer.propose = lambda state, target, ctx: (-1, 0)  # never a subgoal: proposals run out
+    algo.proposer.propose = lambda state, target, ctx: done((-1, 0))  # never a subgoal: proposals run out
     start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
     train = algo.runner.run(start, goal, eps=0.0, train=True)
     test = algo.runner.run(start, goal, eps=0.0, train=False, test_rng=np.random.default_rng(0))

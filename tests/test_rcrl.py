@@ -3,18 +3,19 @@
 from __future__ import annotations
 
 import pytest
-from test_hierarchy import OptimalLow
+from test_hierarchy import OptimalLow, script_low
 
 from subgoal.algorithms.rcrl import RCRL, RCRLConfig
 from subgoal.experiments.reports.paths import moved_by_hand
 from subgoal.experiments.runs.trainer import Trainer
+from subgoal.hierarchy.lockstep import done
 from subgoal.worlds import World, resolve_layout
 
 
 def scripted(levelled: bool):
     world = World(resolve_layout("Empty-15x15"))
     algo = RCRL(world, RCRLConfig(levelled=levelled), seed=0)
-    algo.learners.low.act = OptimalLow(world).act
+    script_low(algo, OptimalLow(world).act)
     s1, s3, s2, g = (world.pose_id(x, 0, 0) for x in (0, 4, 8, 12))
     for a, b in ((s2, g), (s3, s2), (s1, s3)):  # the legs one low run can make
         algo.learners.reachable.add_run([a, b])
@@ -23,7 +24,7 @@ def scripted(levelled: bool):
 
     def propose(state, target, ctx):
         subgoal = next(script)
-        return subgoal, int(algo.learners.high.grid_ids([subgoal])[0])
+        return done((subgoal, int(algo.learners.high.grid_ids([subgoal])[0])))
 
     algo.proposer.propose = propose
     return algo, world, (s1, s3, s2, g)

@@ -32,6 +32,7 @@ from subgoal.algorithms.base import PROPOSALS, STUCK, SUCCESS, TIMEOUT
 from subgoal.algorithms.hierarchical import EpisodeRunner
 from subgoal.algorithms.options import acts_now
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord, HighChain
+from subgoal.hierarchy.lockstep import Episode
 from subgoal.hierarchy.low_run import LowLog
 
 
@@ -79,7 +80,9 @@ class GoalStackRunner(EpisodeRunner):
     reads H_h (and its test budget), the subgoal match and the goal-stack options (shortcut, retry_stuck,
     retry_loops)."""
 
-    def run(self, start: int, goal: int, eps: float, train: bool, record_frames=False, test_rng=None) -> EpisodeRecord:
+    def episode(
+        self, start: int, goal: int, eps: float, train: bool, record_frames=False, test_rng=None
+    ) -> Episode[EpisodeRecord]:
         ctx = EpisodeContext(train=train, stack=[goal], test_rng=test_rng)  # l. 7
         ep = _Episode(start, ctx, [(start, [])] if record_frames else None, [start], [start], [0])  # l. 6
         ep.seen[(start, (goal,))] = 0
@@ -95,26 +98,26 @@ class GoalStackRunner(EpisodeRunner):
                 if ep.proposals > budget:  # l. 12-13
                     ep.failure = PROPOSALS
                     break
-                self._propose(ep, target, eps)
+                yield from self._propose(ep, target, eps)
                 continue
-            if not self._walk(ep, target, eps):
+            if not (yield from self._walk(ep, target, eps)):
                 break
         return ep.record()
 
-    def _propose(self, ep: _Episode, target: int, eps: float) -> None:
+    def _propose(self, ep: _Episode, target: int, eps: float) -> Episode[None]:
         """l. 15-17: a subgoal onto the stack, or in training a penalty for an illegal one."""
-        subgoal, action = self.proposer.propose(ep.state, target, ep.ctx)  # l. 15
+        subgoal, action = yield from self.proposer.propose(ep.state, target, ep.ctx)  # l. 15
         if ep.ctx.train and not self.proposer.is_legal(ep.state, subgoal, target, self.rng.random() < eps):
             ep.penalties.append((ep.state, action, target))
         elif subgoal >= 0:
             ep.ctx.stack.append(subgoal)  # l. 16-17
 
-    def _walk(self, ep: _Episode, target: int, eps: float) -> bool:
+    def _walk(self, ep: _Episode, target: int, eps: float) -> Episode[bool]:
         """l. 19-33: a low run towards the target and what it achieves; False when the episode ends."""
         ctx, stack, s = ep.ctx, ep.ctx.stack, ep.state
         step_frames = [] if ep.frames is not None else None
         by_cell = len(stack) > 1 and self.cfg.subgoal_match == "cell"
-        run = self.low.run(
+        run = yield from self.low.walk(
             s,
             target,
             self.world.max_steps - ep.log.steps,

@@ -27,6 +27,7 @@ from subgoal.algorithms.options import DecisionMode, check_choices, option
 from subgoal.hierarchy.continuous_low import ContinuousLowLearner, ContinuousLowLevel, horizon_steps
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord
 from subgoal.hierarchy.learners import HierarchyLearners, HighReward, HighTargets
+from subgoal.hierarchy.lockstep import Episode, alone, in_lock_step
 from subgoal.hierarchy.low_run import HorizonUnit, LowLevel
 from subgoal.hierarchy.reachability import ReachabilityIndex
 from subgoal.hierarchy.relabel import MCVariant
@@ -145,8 +146,9 @@ class HierarchyConfig:
 class Proposer(Protocol):
     """How an agent chooses subgoals (or RCRL's starting states)."""
 
-    def propose(self, state: int, target: int, ctx: EpisodeContext) -> tuple[int, int]:
-        """``(subgoal id or -1 on a wall, grid action id)`` for ``target`` from ``state``."""
+    def propose(self, state: int, target: int, ctx: EpisodeContext) -> Episode[tuple[int, int]]:
+        """``(subgoal id or -1 on a wall, grid action id)`` for ``target`` from ``state``, as a part
+        of an episode (``lockstep.py``)."""
 
     def is_legal(self, state: int, subgoal: int, target: int, explore: bool) -> bool:
         """Whether a training proposal stands (else it is penalised); ``explore`` is an epsilon draw
@@ -192,12 +194,18 @@ class EpisodeRunner(ABC):
             rng,
         )
 
-    @abstractmethod
     def run(
         self, start: int, goal: int, eps: float, train: bool, record_frames: bool = False, test_rng=None
     ) -> EpisodeRecord:
         """One episode from ``start`` to goal id ``goal`` (greedy unless ``train``); ``test_rng`` is the
-        evaluation's stream."""
+        episode's random stream at test."""
+        return alone(self.episode(start, goal, eps, train, record_frames, test_rng))
+
+    @abstractmethod
+    def episode(
+        self, start: int, goal: int, eps: float, train: bool, record_frames: bool = False, test_rng=None
+    ) -> Episode[EpisodeRecord]:
+        """``run``'s episode as a generator of its network reads (``lockstep.py``)."""
 
 
 class HierarchicalAgent(Algorithm):
@@ -289,7 +297,24 @@ class HierarchicalAgent(Algorithm):
         return self.cfg.epsilon(episode)
 
     def test(self, starts: np.ndarray, goals: np.ndarray, rng: np.random.Generator) -> TestResults:
-        records = [self.runner.run(*self._task(s, g), 0.0, train=False, test_rng=rng) for s, g in zip(starts, goals)]
+        """Greedy episodes, each with its own stream spawned from ``rng`` (LRGP's noisy re-proposals),
+        so that an episode's draws do not depend on the others'. On a grid they run in lock step,
+        their network reads in shared calls; a continuous world's, one at a time on its one simulation."""
+        streams = rng.spawn(len(starts))
+        if self.on_cells:
+            records = [
+                self.runner.run(*self._task(s, g), 0.0, train=False, test_rng=r)
+                for s, g, r in zip(starts, goals, streams)
+            ]
+        else:
+            records = in_lock_step(
+                [
+                    self.runner.episode(int(s), int(g), 0.0, train=False, test_rng=r)
+                    for s, g, r in zip(starts, goals, streams)
+                ]
+            )
+            # rows read in batches round unlike a training step's single rows: training never acts on them
+            self.learners.low.forget_q()
         return TestResults(
             steps=np.array([r.steps for r in records]),
             success=np.array([r.success for r in records]),

@@ -36,6 +36,7 @@ from subgoal.algorithms.base import PROPOSALS, STUCK, SUCCESS, TIMEOUT
 from subgoal.algorithms.hierarchical import EpisodeRunner, HierarchicalAgent, HierarchyConfig
 from subgoal.algorithms.proposers import ActorProposer
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord, HighChain
+from subgoal.hierarchy.lockstep import Episode
 from subgoal.hierarchy.low_run import LowLog
 from subgoal.worlds.core import World
 
@@ -73,18 +74,18 @@ class StartListRunner(EpisodeRunner):
     world's manual positioning), the recursion folding back towards the episode's start. Of ``cfg``
     it reads H_h (and its test budget), ``levelled`` and ``max_resample``."""
 
-    def _draw_start(self, css: int, cgs: int, ctx: EpisodeContext, proposed: set) -> tuple[int, int]:
+    def _draw_start(self, css: int, cgs: int, ctx: EpisodeContext, proposed: set) -> Episode[tuple[int, int]]:
         """A proposal off walls and off earlier proposals, drawn again at most ``max_resample`` times
         (sampled in training; at test the deterministic proposal with integer noise)."""
-        subgoal, action = self.proposer.propose(css, cgs, ctx)
+        subgoal, action = yield from self.proposer.propose(css, cgs, ctx)
         for _ in range(self.cfg.max_resample):
             if subgoal >= 0 and subgoal not in proposed:
                 break
             ctx.refused = True
-            subgoal, action = self.proposer.propose(css, cgs, ctx)
+            subgoal, action = yield from self.proposer.propose(css, cgs, ctx)
         return subgoal, action
 
-    def run(self, start, goal, eps, train, record_frames=False, test_rng=None) -> EpisodeRecord:
+    def episode(self, start, goal, eps, train, record_frames=False, test_rng=None) -> Episode[EpisodeRecord]:
         cfg, world, rng = self.cfg, self.world, self.rng
         rec = _Recursion(start, goal, cfg.levelled, record_frames)  # l. 4-5: css = start, cgs = goal
         proposals, budget = 0, cfg.proposal_budget(train)
@@ -99,7 +100,7 @@ class StartListRunner(EpisodeRunner):
                 if proposals > budget:  # l. 9-11
                     failure = PROPOSALS
                     break
-                new, action = self._draw_start(css, cgs, ctx, rec.proposed)  # l. 12
+                new, action = yield from self._draw_start(css, cgs, ctx, rec.proposed)  # l. 12
                 if train and not (
                     self.proposer.is_legal(css, new, cgs, rng.random() < eps) and new not in rec.proposed
                 ):
@@ -108,7 +109,7 @@ class StartListRunner(EpisodeRunner):
                 if new >= 0:
                     rec.propose(new, log.steps)  # l. 13-14: roll out, the agent moved onto the new start
                 continue
-            run = self.low.run(
+            run = yield from self.low.walk(
                 css,
                 cgs,
                 world.max_steps - log.steps,

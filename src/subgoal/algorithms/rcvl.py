@@ -24,6 +24,7 @@ from subgoal.algorithms.options import DecisionMode, acts_now, option
 from subgoal.algorithms.proposers import actor_proposal, off_own_cells
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord
 from subgoal.hierarchy.learners import HierarchyLearners
+from subgoal.hierarchy.lockstep import Episode, Read
 from subgoal.hierarchy.low_run import LowLevel, LowLog
 from subgoal.hierarchy.memory_paths import MemoryPaths
 from subgoal.hierarchy.vicinity import VicinityMemory
@@ -178,7 +179,7 @@ class VicinityProposer:
         self.memory_paths = MemoryPaths(self.vicinity, lambda poses, goals: self.low.expected_steps(poses, goals))
         self._paths_key = (-1, -1)
 
-    def propose(self, state: int, target: int, ctx: EpisodeContext) -> tuple[int, int]:
+    def propose(self, state: int, target: int, ctx: EpisodeContext) -> Episode[tuple[int, int]]:
         cfg = self.cfg
         candidates = self.vicinity.candidates(int(self.world.goal_cell(target)))
         excluded = {cell for s, cell in ctx.avoid if s == state}
@@ -196,20 +197,20 @@ class VicinityProposer:
         if acts_now(cfg.memory_search, ctx.train):
             candidates = self._fewest_memory_steps(state, candidates)
         n = len(candidates)
-        q = self.high.q_values(np.full(n, state), candidates, np.full(n, target), cfg.candidate_q)
+        q = yield Read(self.high.q_values, (np.full(n, state), candidates, np.full(n, target)), (cfg.candidate_q,))
         if acts_now(cfg.step_tiebreak, ctx.train):
             near = candidates[q >= q.max() - cfg.step_tiebreak_margin]
-            m = len(near)
-            steps = self._steps_to(state, near) + self.low.expected_steps(near, np.full(m, target))
-            best = int(near[int(np.argmin(steps))])
+            there = yield from self._steps_to(state, near)
+            onwards = yield Read(self.low.expected_steps, (near, np.full(len(near), target)))
+            best = int(near[int(np.argmin(there + onwards))])
         else:
             best = int(candidates[int(np.argmax(q))])  # ties: the lowest pose id
         return best, int(self.high.grid_ids([best])[0])
 
-    def _steps_to(self, state: int, candidates: np.ndarray) -> np.ndarray:
+    def _steps_to(self, state: int, candidates: np.ndarray) -> Episode[np.ndarray]:
         """The step tiebreak's estimate of the walk from ``state`` to each candidate."""
         if self.cfg.step_estimate == "low":
-            return self.low.expected_steps(np.full(len(candidates), state), candidates)
+            return (yield Read(self.low.expected_steps, (np.full(len(candidates), state), candidates)))
         key = (self.vicinity.revision, self.low.version)
         if key != self._paths_key:
             self.memory_paths.invalidate()
@@ -217,7 +218,9 @@ class VicinityProposer:
         steps = self.memory_paths.steps_from(state // N_DIRS)[candidates // N_DIRS]
         unknown = ~np.isfinite(steps)  # the memory does not lead there: the low level's own read
         if unknown.any():
-            steps[unknown] = self.low.expected_steps(np.full(int(unknown.sum()), state), candidates[unknown])
+            steps[unknown] = yield Read(
+                self.low.expected_steps, (np.full(int(unknown.sum()), state), candidates[unknown])
+            )
         return steps
 
     def _fewest_memory_steps(self, state: int, candidates: np.ndarray) -> np.ndarray:

@@ -7,7 +7,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from subgoal.learners.ddqn import GoalDDQN
+from subgoal.hierarchy.lockstep import Episode, Read, alone
+from subgoal.learners.ddqn import GoalDDQN, best_action
 from subgoal.worlds.core import FORWARD, N_ACTIONS, N_DIRS, World
 
 HorizonUnit = Literal["forward", "steps"]
@@ -72,7 +73,11 @@ class LowLevel:
         self.goal_of: list[int] = world.goal_of_pose(poses).tolist()
         self.cell_of: list[int] = (poses // N_DIRS).tolist()
 
-    def run(
+    def run(self, *args, **kwargs) -> LowRun:
+        """``walk`` (its arguments), its reads answered at once."""
+        return alone(self.walk(*args, **kwargs))
+
+    def walk(
         self,
         start: int,
         target: int,
@@ -82,8 +87,9 @@ class LowLevel:
         target_cell: int | None = None,
         record: list | None = None,
         break_loops: bool = False,
-    ) -> LowRun:
-        """Walk epsilon-greedily (``rng`` given) or greedily from ``start`` towards goal id ``target``.
+    ) -> Episode[LowRun]:
+        """Walk epsilon-greedily (``rng`` given) or greedily from ``start`` towards goal id ``target``,
+        yielding each Q row it has not seen since the last update (``lockstep.py``).
 
         The run ends when the target is reached, the budget or the episode's ``steps_left`` are
         spent. With ``target_cell`` any pose on that cell arrives. ``record``, if given, receives
@@ -96,17 +102,21 @@ class LowLevel:
         arrived, key = (self.cell_of, target_cell) if target_cell is not None else (self.goal_of, target)
         poses, actions = [start], []
         pose, forwards, achieved = start, 0, False
-        nxt, act, slip = self.world.next_pose, self.learner.act, self.world.slip
+        learner, nxt, slip = self.learner, self.world.next_pose, self.world.slip
         taken: dict[int, set[int]] | None = {} if break_loops else None
         while len(actions) < max_actions and forwards < horizon:
             if rng is not None and rng.random() < epsilon:
                 action = int(rng.integers(N_ACTIONS))
-            elif taken is None:
-                action = act(pose, target)
             else:
-                tried = taken.setdefault(pose, set())
-                action = act(pose, target, tried)
-                tried.add(action)
+                q = learner.known_q(pose, target)
+                if q is None:
+                    q = learner.remember_q(pose, target, (yield Read(learner.numpy_q, (pose, target))))
+                if taken is None:
+                    action = best_action(q)
+                else:
+                    tried = taken.setdefault(pose, set())
+                    action = best_action(q, tried)
+                    tried.add(action)
             pose = int(nxt[pose, self.world.slipped(action) if slip else action])
             actions.append(action)
             poses.append(pose)

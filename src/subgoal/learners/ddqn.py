@@ -70,6 +70,16 @@ class DDQNConfig:
 # Q rows ``act`` keeps between updates (about 200 bytes each): a test's distinct pairs many times over.
 MAX_ACT_ROWS = 200_000
 
+
+def best_action(q: np.ndarray, exclude: set[int] | frozenset[int] = frozenset()) -> int:
+    """The action of highest value outside ``exclude`` (the plain greedy one if it holds them all);
+    ties go to the lowest action."""
+    if exclude and len(exclude) < q.shape[-1]:
+        q = q.copy()
+        q[list(exclude)] = -np.inf
+    return int(np.argmax(q))
+
+
 TRANSITION_FIELDS = {
     "state": np.int32,
     "action": np.int8,
@@ -210,7 +220,7 @@ class GoalDDQN:
         poses = np.arange(self.world.n_poses)
         return self.greedy(poses, np.full(self.world.n_poses, goal)).tolist()
 
-    def _numpy_q(self, poses, goals) -> np.ndarray:
+    def numpy_q(self, poses, goals) -> np.ndarray:
         """Q values on a numpy copy of the weights, refreshed whenever they changed: a few
         samples cost microseconds, where a torch call costs its fixed overhead."""
         self._refresh_numpy()
@@ -221,24 +231,34 @@ class GoalDDQN:
         if self._numpy_version != self.version:
             self._numpy_layers = numpy_layers(self.q)
             self._numpy_version = self.version
-            self._rows.clear()
+            self.forget_q()
 
     def act(self, pose: int, goal: int, exclude: set[int] | frozenset[int] = frozenset()) -> int:
         """Greedy action for one (pose, goal), without torch overhead; the hierarchies call this every step.
-        With ``exclude``, the best action outside it (the plain greedy one if it holds them all).
+        With ``exclude``, the best action outside it (the plain greedy one if it holds them all)."""
+        q = self.known_q(pose, goal)
+        if q is None:
+            q = self.remember_q(pose, goal, self.numpy_q(pose, goal))
+        return best_action(q, exclude)
+
+    def known_q(self, pose: int, goal: int) -> np.ndarray | None:
+        """The pair's Q row if it was computed since the last update, else None.
 
         Between updates the weights stand still, so each pair's Q row is computed once: a test's
         greedy runs ask for the same pairs again and again (9 times in 10 on Spiral-21x21)."""
         self._refresh_numpy()
-        q = self._rows.get((pose, goal))
-        if q is None:
-            if len(self._rows) >= MAX_ACT_ROWS:
-                self._rows.clear()
-            q = self._rows[(pose, goal)] = self._numpy_q(pose, goal)
-        if exclude and len(exclude) < q.shape[-1]:
-            q = q.copy()
-            q[list(exclude)] = -np.inf
-        return int(np.argmax(q))
+        return self._rows.get((pose, goal))
+
+    def forget_q(self) -> None:
+        """Drop the kept Q rows (``known_q``)."""
+        self._rows.clear()
+
+    def remember_q(self, pose: int, goal: int, q: np.ndarray) -> np.ndarray:
+        """Keep the pair's Q row (``numpy_q``'s) until the next update; returns it."""
+        if len(self._rows) >= MAX_ACT_ROWS:
+            self._rows.clear()
+        self._rows[(pose, goal)] = q
+        return q
 
     def expected_steps(self, poses, goals) -> np.ndarray:
         """The greedy value read as the steps to reach each goal id from each pose.
@@ -247,7 +267,7 @@ class GoalDDQN:
         a goal d steps away is -(1 - g**(d-1)) / (1 - g): for g = 1 (Table A.3) d = 1 - max Q.
         """
         poses, goals = np.asarray(poses, dtype=np.int64), np.asarray(goals, dtype=np.int64)
-        return self._steps_of_value(self._numpy_q(poses, goals).max(axis=-1))
+        return self._steps_of_value(self.numpy_q(poses, goals).max(axis=-1))
 
     @torch.no_grad()
     def expected_steps_in_bulk(self, poses, goals, chunk: int = 4096) -> np.ndarray:
