@@ -8,7 +8,7 @@ import pytest
 
 from subgoal.algorithms.rcvl import RCVL, PreliminaryConfig, RCVLConfig, value_estimated_targets
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord, HighChain
-from subgoal.hierarchy.lockstep import alone, done
+from subgoal.hierarchy.lockstep import alone
 from subgoal.hierarchy.low_run import LowLevel, LowRun
 from subgoal.hierarchy.memory_paths import MemoryPaths
 from subgoal.hierarchy.reachability import ReachabilityIndex
@@ -163,7 +163,7 @@ def test_goal_stack_pops_in_order_and_penalises_illegal_proposals():
 
     def propose(state, target, ctx):
         subgoal, _ = next(script)
-        return done((subgoal, int(algo.learners.high.grid_ids([subgoal])[0])))
+        return subgoal, int(algo.learners.high.grid_ids([subgoal])[0])
 
     algo.proposer.propose = propose
     for a, b in ((start, sg2), (sg2, sg1), (sg1, goal)):  # each leg known reachable
@@ -443,10 +443,10 @@ def test_a_greedy_episode_back_where_it_was_breaks_the_loop_at_the_run_that_fell
         (ahead, detour): detour,
         (detour, goal): goal,
     }
-    algo.low_level.walk = lambda s, t, *_, **__: done(LowRun([s, legs[s, t]], [FORWARD], legs[s, t] in (t, detour)))
+    algo.low_level.walk = lambda s, t, *_, **__: LowRun([s, legs[s, t]], [FORWARD], legs[s, t] in (t, detour))
     runner = algo.runner
     runner.one_run_away = lambda state, target, ctx: (state, runner._cell(target)) not in ctx.avoid
-    algo.proposer.propose = lambda state, target, ctx: done((detour, int(algo.learners.high.grid_ids([detour])[0])))
+    algo.proposer.propose = lambda state, target, ctx: (detour, int(algo.learners.high.grid_ids([detour])[0]))
     rec = runner.run(start, goal, eps=0.0, train=False, test_rng=np.random.default_rng(0))
     if retry:  # back at the start: (ahead -> goal) marked; back ahead: (start -> goal) marked; then the detour
         assert rec.success and rec.proposals == 1
@@ -553,9 +553,7 @@ def test_subgoals_reached_by_pose_or_by_cell(match, steps):
     start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
     sg1, sg2 = world.pose_id(8, 0, 2), world.pose_id(4, 0, 2)  # waypoints facing the wrong way
     script = iter([sg1, sg2])
-    algo.proposer.propose = lambda s, t, ctx: (lambda x: done((x, int(algo.learners.high.grid_ids([x])[0]))))(
-        next(script)
-    )
+    algo.proposer.propose = lambda s, t, ctx: (lambda x: (x, int(algo.learners.high.grid_ids([x])[0])))(next(script))
     # by pose a run stops after its 4th forward move, before the turns: another run turns round
     for a, b in (
         (start, sg2),
@@ -577,7 +575,7 @@ def test_subgoals_reached_by_pose_or_by_cell(match, steps):
 def test_the_proposal_budget_of_a_greedy_episode(factor):
     """H_h bounds a training episode; a greedy one ``test_budget_factor`` times H_h."""
     algo, world = make_rcvl(high_horizon=4, test_budget_factor=factor)
-    algo.proposer.propose = lambda state, target, ctx: done((-1, 0))  # never a subgoal: proposals run out
+    algo.proposer.propose = lambda state, target, ctx: (-1, 0)  # never a subgoal: proposals run out
     start, goal = world.pose_id(0, 0, 0), world.pose_id(12, 0, 0)
     train = algo.runner.run(start, goal, eps=0.0, train=True)
     test = algo.runner.run(start, goal, eps=0.0, train=False, test_rng=np.random.default_rng(0))

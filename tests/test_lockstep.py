@@ -8,7 +8,7 @@ import pytest
 from subgoal.algorithms import build_algorithm
 from subgoal.experiments.runs.trainer import make_world
 from subgoal.experiments.setup import resolve_config
-from subgoal.hierarchy.lockstep import Read, alone, done, in_lock_step
+from subgoal.hierarchy.lockstep import Read, alone, answered, in_lock_step
 
 
 class Counted:
@@ -28,7 +28,9 @@ def episode(f: Counted, g: Counted, k: int):
     one = yield Read(f, (k, 1))
     many = yield Read(f, (np.arange(k + 1), np.full(k + 1, k)))
     scaled = yield Read(g, (k, 0), (2,))
-    part = yield from done(int(one) + 1)
+    part = yield from answered(int(one) + 1)  # a value that needed no read
+    more = yield from answered(x for x in [])  # a generator that read nothing
+    assert more is None
     return part, many.tolist(), int(scaled)
 
 

@@ -8,7 +8,6 @@ from test_hierarchy import OptimalLow, script_low
 from subgoal.algorithms.rcrl import RCRL, RCRLConfig
 from subgoal.experiments.reports.paths import moved_by_hand
 from subgoal.experiments.runs.trainer import Trainer
-from subgoal.hierarchy.lockstep import done
 from subgoal.worlds import World, resolve_layout
 
 
@@ -24,7 +23,7 @@ def scripted(levelled: bool):
 
     def propose(state, target, ctx):
         subgoal = next(script)
-        return done((subgoal, int(algo.learners.high.grid_ids([subgoal])[0])))
+        return subgoal, int(algo.learners.high.grid_ids([subgoal])[0])
 
     algo.proposer.propose = propose
     return algo, world, (s1, s3, s2, g)

@@ -32,7 +32,7 @@ from subgoal.algorithms.base import PROPOSALS, STUCK, SUCCESS, TIMEOUT
 from subgoal.algorithms.hierarchical import EpisodeRunner
 from subgoal.algorithms.options import acts_now
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord, HighChain
-from subgoal.hierarchy.lockstep import Episode
+from subgoal.hierarchy.lockstep import Episode, answered
 from subgoal.hierarchy.low_run import LowLog
 
 
@@ -106,7 +106,7 @@ class GoalStackRunner(EpisodeRunner):
 
     def _propose(self, ep: _Episode, target: int, eps: float) -> Episode[None]:
         """l. 15-17: a subgoal onto the stack, or in training a penalty for an illegal one."""
-        subgoal, action = yield from self.proposer.propose(ep.state, target, ep.ctx)  # l. 15
+        subgoal, action = yield from answered(self.proposer.propose(ep.state, target, ep.ctx))  # l. 15
         if ep.ctx.train and not self.proposer.is_legal(ep.state, subgoal, target, self.rng.random() < eps):
             ep.penalties.append((ep.state, action, target))
         elif subgoal >= 0:
@@ -117,15 +117,17 @@ class GoalStackRunner(EpisodeRunner):
         ctx, stack, s = ep.ctx, ep.ctx.stack, ep.state
         step_frames = [] if ep.frames is not None else None
         by_cell = len(stack) > 1 and self.cfg.subgoal_match == "cell"
-        run = yield from self.low.walk(
-            s,
-            target,
-            self.world.max_steps - ep.log.steps,
-            eps if ctx.train else 0.0,
-            self.rng if ctx.train else None,
-            self._cell(target) if by_cell else None,
-            step_frames,
-            break_loops=self.cfg.low_break_loops and not ctx.train,
+        run = yield from answered(
+            self.low.walk(
+                s,
+                target,
+                self.world.max_steps - ep.log.steps,
+                eps if ctx.train else 0.0,
+                self.rng if ctx.train else None,
+                self._cell(target) if by_cell else None,
+                step_frames,
+                break_loops=self.cfg.low_break_loops and not ctx.train,
+            )
         )
         ep.log.add(run, target)
         if ctx.train:

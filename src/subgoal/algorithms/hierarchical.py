@@ -146,9 +146,9 @@ class HierarchyConfig:
 class Proposer(Protocol):
     """How an agent chooses subgoals (or RCRL's starting states)."""
 
-    def propose(self, state: int, target: int, ctx: EpisodeContext) -> Episode[tuple[int, int]]:
-        """``(subgoal id or -1 on a wall, grid action id)`` for ``target`` from ``state``, as a part
-        of an episode (``lockstep.py``)."""
+    def propose(self, state: int, target: int, ctx: EpisodeContext) -> tuple[int, int] | Episode[tuple[int, int]]:
+        """``(subgoal id or -1 on a wall, grid action id)`` for ``target`` from ``state``; or a
+        generator of the network reads it needs that returns it (``lockstep.py``)."""
 
     def is_legal(self, state: int, subgoal: int, target: int, explore: bool) -> bool:
         """Whether a training proposal stands (else it is penalised); ``explore`` is an epsilon draw

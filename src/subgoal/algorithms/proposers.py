@@ -10,7 +10,6 @@ from collections.abc import Callable
 import numpy as np
 
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord
-from subgoal.hierarchy.lockstep import Episode, done
 from subgoal.learners.sac import GoalSAC
 from subgoal.worlds.core import N_DIRS, World
 
@@ -51,8 +50,8 @@ class ActorProposer:
         self.world, self.high, self.require_allowed = world, high, require_allowed
         self.allowed = np.zeros(world.n_goals, dtype=bool)
 
-    def propose(self, state: int, target: int, ctx: EpisodeContext) -> Episode[tuple[int, int]]:
-        return done(actor_proposal(self.high, state, target, ctx, lambda sg: sg < 0 or not self.allowed[sg]))
+    def propose(self, state: int, target: int, ctx: EpisodeContext) -> tuple[int, int]:
+        return actor_proposal(self.high, state, target, ctx, lambda sg: sg < 0 or not self.allowed[sg])
 
     def is_legal(self, state: int, subgoal: int, target: int, explore: bool) -> bool:
         if not off_own_cells(self.world, state, subgoal, target):

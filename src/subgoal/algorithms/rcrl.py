@@ -36,7 +36,7 @@ from subgoal.algorithms.base import PROPOSALS, STUCK, SUCCESS, TIMEOUT
 from subgoal.algorithms.hierarchical import EpisodeRunner, HierarchicalAgent, HierarchyConfig
 from subgoal.algorithms.proposers import ActorProposer
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord, HighChain
-from subgoal.hierarchy.lockstep import Episode
+from subgoal.hierarchy.lockstep import Episode, answered
 from subgoal.hierarchy.low_run import LowLog
 from subgoal.worlds.core import World
 
@@ -77,12 +77,12 @@ class StartListRunner(EpisodeRunner):
     def _draw_start(self, css: int, cgs: int, ctx: EpisodeContext, proposed: set) -> Episode[tuple[int, int]]:
         """A proposal off walls and off earlier proposals, drawn again at most ``max_resample`` times
         (sampled in training; at test the deterministic proposal with integer noise)."""
-        subgoal, action = yield from self.proposer.propose(css, cgs, ctx)
+        subgoal, action = yield from answered(self.proposer.propose(css, cgs, ctx))
         for _ in range(self.cfg.max_resample):
             if subgoal >= 0 and subgoal not in proposed:
                 break
             ctx.refused = True
-            subgoal, action = yield from self.proposer.propose(css, cgs, ctx)
+            subgoal, action = yield from answered(self.proposer.propose(css, cgs, ctx))
         return subgoal, action
 
     def episode(self, start, goal, eps, train, record_frames=False, test_rng=None) -> Episode[EpisodeRecord]:

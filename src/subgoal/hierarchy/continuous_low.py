@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from subgoal.errors import UsageError
-from subgoal.hierarchy.lockstep import Episode, done
 from subgoal.hierarchy.low_run import LowRun
 from subgoal.learners.continuous_sac import ContinuousSACConfig, GoalSAC, store_with_hindsight
 from subgoal.learners.her import HERConfig
@@ -216,10 +215,9 @@ class ContinuousLowLevel:
         trajectory = Trajectory(np.asarray(obs), np.asarray(actions, dtype=np.float32), aim.copy())
         return LowRun(poses, [0] * len(actions), achieved, trajectory)
 
-    def walk(self, *args, **kwargs) -> Episode[LowRun]:
-        """``run`` as a part of an episode (``lockstep.py``): it reads no network in shared calls,
-        and its episodes run one at a time (the ball has one simulation)."""
-        return done(self.run(*args, **kwargs))
+    # what an episode calls (``lockstep.py``): a continuous run reads nothing in shared calls, and
+    # its episodes run one at a time on the ball's one simulation
+    walk = run
 
     def reached(self, pose: int, entry: int, final: bool, by_cell: bool) -> bool:
         """Whether the ball, where it stands now (at ``pose``), reaches a stack entry."""

@@ -36,10 +36,12 @@ class Read:
 Episode = Generator[Read, Any, T]
 
 
-def done(value: T) -> Episode[T]:
-    """A part of an episode that needs no read: ``yield from done(x)`` is ``x``."""
-    yield from ()
-    return value
+def answered(part: Episode[T] | T) -> Episode[T]:
+    """``yield from answered(part)``: the reads and the value of a part written as a generator, or
+    the part itself, a value that needed no read (a proposer or a low run may be either)."""
+    if isinstance(part, Generator):
+        return (yield from part)
+    return part
 
 
 def alone(episode: Episode[T]) -> T:
