@@ -243,10 +243,9 @@ def _expand(spec: dict, source: str, algos: list[str], envs: list[str], points: 
     if episodes is not None and (isinstance(episodes, bool) or not isinstance(episodes, int) or episodes <= 0):
         raise UsageError(f"{source}: episodes must be a positive integer, got {episodes!r}")
     common = spec.get("set") or {}
-    algo_set = spec.get("algo_set") or {}
-    for name, mapping in (("set", common), ("algo_set", algo_set)):
-        if not isinstance(mapping, dict) or not all(isinstance(k, str) for k in mapping):
-            raise UsageError(f"{source}: '{name}' must be a mapping of config keys")
+    if not isinstance(common, dict) or not all(isinstance(k, str) for k in common):
+        raise UsageError(f"{source}: 'set' must be a mapping of config keys")
+    algo_set = _per_algorithm(spec.get("algo_set") or {}, f"{source}: algo_set", algos)
     env_set = _env_set(spec, source, algos, envs)
     trials: list[Trial] = []
     for entry, env, point in itertools.product(algos, envs, points):
@@ -257,9 +256,7 @@ def _expand(spec: dict, source: str, algos: list[str], envs: list[str], points: 
         preset = dict(point).get("preset", own_preset or spec.get("preset", "default"))
         if not isinstance(preset, str):
             raise UsageError(f"{source}: a preset must be a name, got {preset!r}")
-        own = algo_set.get(entry, algo_set.get(algo)) or {}
-        if not isinstance(own, dict):
-            raise UsageError(f"{source}: algo_set.{entry} must be a mapping of config keys")
+        own = algo_set.get(entry, algo_set.get(algo, {}))
         on_env = env_set.get(env, {})
         overrides = {**common, **own, **on_env.get(entry, on_env.get(algo, {})), **settings}
         parts = [f"preset={own_preset}"] if own_preset else []
@@ -294,7 +291,6 @@ def _env_set(spec: dict, source: str, algos: list[str], envs: list[str]) -> dict
     env_set = spec.get("env_set") or {}
     if not isinstance(env_set, dict):
         raise UsageError(f"{source}: 'env_set' must map worlds to algorithms to config keys")
-    names = {*algos, *(entry.partition("@")[0] for entry in algos)}  # an entry, or its algorithm
     out = {}
     for env, per_algo in env_set.items():
         try:
@@ -303,17 +299,22 @@ def _env_set(spec: dict, source: str, algos: list[str], envs: list[str]) -> dict
             name = None
         if name not in envs:
             raise UsageError(f"{source}: env_set.{env}: no such world in the study ({', '.join(envs)})")
-        if not isinstance(per_algo, dict) or not all(
-            isinstance(mapping, dict) and all(isinstance(k, str) for k in mapping) for mapping in per_algo.values()
-        ):
-            raise UsageError(f"{source}: env_set.{env} must map algorithms to mappings of config keys")
-        unknown = [entry for entry in per_algo if entry not in names]
-        if unknown:
-            raise UsageError(
-                f"{source}: env_set.{env}.{unknown[0]}: no such algorithm in the study ({', '.join(algos)})"
-            )
-        out[name] = per_algo
+        out[name] = _per_algorithm(per_algo, f"{source}: env_set.{env}", algos)
     return out
+
+
+def _per_algorithm(mapping, where: str, algos: list[str]) -> dict[str, dict]:
+    """An ``algo_set``-like mapping checked: study algorithm entries (or their algorithms) to
+    mappings of config keys."""
+    if not isinstance(mapping, dict) or not all(
+        isinstance(keys, dict) and all(isinstance(k, str) for k in keys) for keys in mapping.values()
+    ):
+        raise UsageError(f"{where} must map algorithms to mappings of config keys")
+    names = {*algos, *(entry.partition("@")[0] for entry in algos)}  # an entry, or its algorithm
+    unknown = [entry for entry in mapping if entry not in names]
+    if unknown:
+        raise UsageError(f"{where}.{unknown[0]}: no such algorithm in the study ({', '.join(algos)})")
+    return mapping
 
 
 def _with_choices(spec: dict, source: str, algos: list[str], trials: list[Trial]) -> list[Trial]:
