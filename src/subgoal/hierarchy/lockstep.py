@@ -4,8 +4,8 @@ A two-level episode is written once, as a generator that yields every network re
 ``Read``) and is sent the answer. ``alone`` answers each read as it comes, with exactly the call
 plain code would make (a training episode: bit for bit the same run). ``in_lock_step`` runs many
 episodes at once and answers their pending reads of one function in one call: during a test the
-weights stand still, and a forward pass of fifty rows costs little more than one of a single row
-(per-call overhead dominates a few rows). Only the products' rounding differs: a BLAS sums a
+weights stand still, and a forward pass of fifty rows costs far less than fifty passes of one row
+(a few rows' pass is mostly per-call overhead). Only the products' rounding differs: a BLAS sums a
 batch's rows in another order than a single row's, so values agree to float32 rounding and an
 episode's decisions agree unless two of its options were within that rounding of each other.
 """
