@@ -290,7 +290,8 @@ if wanted development; then
     echo "\`$(basename "$f")\`:"
     echo
     echo '```'
-    sed -E '/^# /d; s/  # .*$//' "$f"  # the provenance comments stay in the file
+    # the provenance comments stay in the file; run paths from their results/runs/ or runs/ folder on
+    sed -E '/^# /d; s/  # .*$//; s#/[^ ]*/results/runs/#results/runs/#g; s#(^|[ (])/[^ ]*/runs/#\1runs/#g' "$f"
     echo '```'
   done
   echo

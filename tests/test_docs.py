@@ -79,6 +79,20 @@ def test_no_issue_numbers_commit_rules_or_row_numbers_for_users():
     assert found == []
 
 
+MACHINE_RUN_PATH = re.compile(r"(?<![\w.])/[^\s`'\"()]*/runs/")
+
+
+def test_no_page_names_a_run_by_the_path_of_the_machine_it_ran_on():
+    """Recorded run paths are shown from their results/runs/ or runs/ folder on (``archive_name``)."""
+    found = [
+        f"{path.relative_to(ROOT)}:{n}: {match.group(0)}"
+        for path in PAGES
+        for n, line in enumerate(path.read_text().splitlines(), 1)
+        for match in MACHINE_RUN_PATH.finditer(line)
+    ]
+    assert found == []
+
+
 @pytest.mark.skipif(not (ROOT / "mkdocs.yml").is_file(), reason="no site configuration")
 def test_every_page_of_docs_is_in_the_site_navigation():
     import yaml

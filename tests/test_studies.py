@@ -455,6 +455,14 @@ def test_a_longer_run_tested_at_the_horizon_is_adopted_as_the_trial_it_contains(
     assert "holds no test-ep25.json" in err and "\n" not in err and not (tmp_path / "o3").exists()
 
 
+def test_a_recorded_run_path_is_named_from_its_runs_folder_on():
+    from subgoal.experiments.files import archive_name
+
+    assert archive_name("/home/a/repo/results/runs/studies/x/trials/t") == "results/runs/studies/x/trials/t"
+    assert archive_name("/srv/frozen4/runs/studies/scale/trials/t") == "runs/studies/scale/trials/t"
+    assert archive_name("/tmp/elsewhere/run") == "/tmp/elsewhere/run"
+
+
 def test_reproduce_runs_the_main_comparison_then_rcrl(tmp_path, monkeypatch, capsys):
     from subgoal.experiments import commands
 

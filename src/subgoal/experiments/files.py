@@ -99,3 +99,15 @@ def read_json(path: Path) -> dict:
     if not isinstance(data, dict):
         raise UsageError(f"{str(path)!r} does not hold a test result")
     return data
+
+
+def archive_name(path: str) -> str:
+    """A recorded run path from its ``results/runs/`` (or ``runs/``) folder on: the part every
+    checkout shares, without the recording machine's own prefix."""
+    parts = Path(path).parts
+    if "runs" not in parts:
+        return path
+    start = parts.index("runs")
+    if start and parts[start - 1] == "results":
+        start -= 1
+    return str(Path(*parts[start:]))

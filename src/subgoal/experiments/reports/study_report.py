@@ -16,7 +16,7 @@ import numpy as np
 
 from subgoal.errors import UsageError
 from subgoal.experiments.config import load_yaml
-from subgoal.experiments.files import read_json
+from subgoal.experiments.files import archive_name, read_json
 from subgoal.experiments.reports.intervals import BOOTSTRAP_REPS, improvement_probabilities, interval_estimates
 from subgoal.experiments.reports.plots import panel_figure, read_metrics
 from subgoal.experiments.reports.tables import sample_efficiency
@@ -317,7 +317,9 @@ def _adopted_note(adopted) -> list[str]:
         "of the code and machine it ran on (the source study's ANNOTATIONS.md), so on a row marked † those "
         "columns do not compare speed with the other rows:",
     ]
-    return lines + [f"- {name}: {a['source']} ({a['source_test']})" for name, a in sorted(adopted.items())]
+    return lines + [
+        f"- {name}: {archive_name(a['source'])} ({a['source_test']})" for name, a in sorted(adopted.items())
+    ]
 
 
 def study_verdicts(study_dir: Path, study: Study | None = None, by_condition=None, runs=None) -> list:
