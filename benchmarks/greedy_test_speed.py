@@ -42,27 +42,20 @@ from subgoal.learners.sac import GoalSAC
 def without_savings(run):
     """A torch actor, a forward pass for every ``act`` and at most 64 searches kept: what the test
     cost before."""
-    known_q, kept, numpy_propose = GoalDDQN.known_q, vicinity.SEARCH_CACHE_BYTES, GoalSAC.propose
+    known_q, kept, numpy_actor = GoalDDQN.known_q, vicinity.SEARCH_CACHE_BYTES, GoalSAC.actor_out
 
     @torch.no_grad()
-    def propose(self, state, goal, deterministic, noise=None):
-        a, _ = self.actor(self.encoder.inputs([state], [goal]), deterministic=deterministic)
-        coords = np.floor(((a[0] + 1) / 2 * self.box).numpy())
-        if noise is not None:
-            coords = coords + noise
-        coords = np.clip(coords, 0, self._dims - 1).astype(np.int64)
-        grid = int(np.ravel_multi_index(tuple(coords[::-1]), self._dims[::-1]))
-        cell = int(self.world.cell_id[coords[1], coords[0]])
-        if cell < 0:
-            return -1, grid
-        return (cell * 4 + int(coords[2]) if self.world.goal_mode == "pose" else cell), grid
+    def actor_out(self, states, goals):
+        h = torch.relu(self.actor.trunk(self.encoder.inputs(np.atleast_1d(states), np.atleast_1d(goals))))
+        out = torch.cat([self.actor.mu(h), self.actor.log_std(h)], dim=1).numpy()
+        return out[0] if np.ndim(states) == 0 else out
 
-    GoalDDQN.known_q, GoalSAC.propose = lambda self, pose, goal: None, propose
+    GoalDDQN.known_q, GoalSAC.actor_out = lambda self, pose, goal: None, actor_out
     vicinity.SEARCH_CACHE_BYTES = 64 * 4 * run._trainer.world.n_cells
     try:
         yield
     finally:
-        GoalDDQN.known_q, vicinity.SEARCH_CACHE_BYTES, GoalSAC.propose = known_q, kept, numpy_propose
+        GoalDDQN.known_q, vicinity.SEARCH_CACHE_BYTES, GoalSAC.actor_out = known_q, kept, numpy_actor
 
 
 @contextmanager

@@ -192,7 +192,7 @@ def test_subgoal_choice_takes_the_best_candidate_and_falls_back():
     assert alone(algo.proposer.propose(state, target, EpisodeContext(True, [target])))[0] == cands[1]
     calls = []
     answers = iter([(-1, 5), (7, 0)])
-    algo.learners.high.propose = lambda s, g, deterministic, noise=None: (
+    algo.learners.high.proposal_of = lambda out, deterministic, noise=None: (
         calls.append((deterministic, noise)) or next(answers)
     )
     ctx = EpisodeContext(False, [world.pose_id(3, 3, 0)], np.random.default_rng(0))

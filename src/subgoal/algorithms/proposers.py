@@ -10,6 +10,7 @@ from collections.abc import Callable
 import numpy as np
 
 from subgoal.hierarchy.episode import EpisodeContext, EpisodeRecord
+from subgoal.hierarchy.lockstep import Episode, Read
 from subgoal.learners.sac import GoalSAC
 from subgoal.worlds.core import N_DIRS, World
 
@@ -21,15 +22,17 @@ def off_own_cells(world: World, state: int, subgoal: int, target: int) -> bool:
 
 def actor_proposal(
     high: GoalSAC, state: int, target: int, ctx: EpisodeContext, refused: Callable[[int], bool]
-) -> tuple[int, int]:
+) -> Episode[tuple[int, int]]:
     """The SAC actor's proposal: sampled in training, deterministic at test. At test, after a
     proposal ``refused(subgoal)`` rejects, the next one is perturbed by integer offsets in
-    {-1, 0, 1} drawn from the evaluation's stream (LRGP's remedy) instead of repeating it."""
+    {-1, 0, 1} drawn from the episode's stream (LRGP's remedy) instead of repeating it. The
+    actor's output is a read (``lockstep.py``)."""
     noise = None
     if not ctx.train and ctx.refused:
         ctx.refused = False
         noise = ctx.test_rng.integers(-1, 2, size=high.n_act)
-    subgoal, action = high.propose(state, target, deterministic=not ctx.train, noise=noise)
+    out = yield Read(high.actor_out, (state, target))
+    subgoal, action = high.proposal_of(out, deterministic=not ctx.train, noise=noise)
     if not ctx.train and refused(subgoal):
         ctx.refused = True
     return subgoal, action
@@ -50,7 +53,7 @@ class ActorProposer:
         self.world, self.high, self.require_allowed = world, high, require_allowed
         self.allowed = np.zeros(world.n_goals, dtype=bool)
 
-    def propose(self, state: int, target: int, ctx: EpisodeContext) -> tuple[int, int]:
+    def propose(self, state: int, target: int, ctx: EpisodeContext) -> Episode[tuple[int, int]]:
         return actor_proposal(self.high, state, target, ctx, lambda sg: sg < 0 or not self.allowed[sg])
 
     def is_legal(self, state: int, subgoal: int, target: int, explore: bool) -> bool:

@@ -193,7 +193,7 @@ class VicinityProposer:
                 keep &= cells != cell
             candidates = candidates[keep]
         if len(candidates) == 0:  # an unknown vicinity: ask the actor; at test a wall proposal is not repeated
-            return actor_proposal(self.high, state, target, ctx, lambda sg: sg < 0)
+            return (yield from actor_proposal(self.high, state, target, ctx, lambda sg: sg < 0))
         if acts_now(cfg.memory_search, ctx.train):
             candidates = self._fewest_memory_steps(state, candidates)
         n = len(candidates)

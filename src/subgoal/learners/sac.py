@@ -248,20 +248,26 @@ class GoalSAC:
         return np.ravel_multi_index(tuple(coords[:, ::-1].T), self._dims[::-1])
 
     def propose(self, state: int, goal: int, deterministic: bool, noise: np.ndarray | None = None):
-        """One subgoal from the actor: ``(subgoal id, or -1 on a wall cell; grid action id)``.
+        """One subgoal from the actor: ``(subgoal id, or -1 on a wall cell; grid action id)``:
+        ``proposal_of`` the actor's output for the pair."""
+        return self.proposal_of(self.actor_out(state, goal), deterministic, noise)
 
-        The squashed box point is floored and clipped onto the grid. ``noise``
-        (integer offsets per coordinate) perturbs it first, as LRGP's re-proposal
-        after a refused subgoal.
+    def actor_out(self, states, goals) -> np.ndarray:
+        """The actor's mean and raw log-std side by side, for state and goal ids (scalars: one row).
 
         It runs ``Actor.forward`` on a numpy copy of the actor: a failing LRGP episode proposes hundreds
-        of times, and a torch call for one row cost most of its greedy tests' time. The
-        sample's noise is drawn from torch's CPU generator, as ``Actor.forward`` draws it on the CPU
-        (with the networks on a GPU the module would draw from that device's generator instead).
-        """
+        of times, and a torch call for one row cost most of its greedy tests' time."""
         self._refresh_numpy()
-        x = np.concatenate([self._pose_np[[state]], self._goal_np[[goal]]], axis=1)
-        mu, log_std = np.split(numpy_forward(self._numpy_actor, x)[0], 2)
+        x = np.concatenate([self._pose_np[np.atleast_1d(states)], self._goal_np[np.atleast_1d(goals)]], axis=1)
+        out = numpy_forward(self._numpy_actor, x)
+        return out[0] if np.ndim(states) == 0 else out
+
+    def proposal_of(self, out: np.ndarray, deterministic: bool, noise: np.ndarray | None = None) -> tuple[int, int]:
+        """The subgoal of one row of ``actor_out``: the squashed box point (its mean, or a sample
+        whose noise is drawn from torch's CPU generator, as ``Actor.forward`` draws it on the CPU)
+        floored and clipped onto the grid. ``noise`` (integer offsets per coordinate) perturbs it
+        first, as LRGP's re-proposal after a refused subgoal."""
+        mu, log_std = np.split(out, 2)
         if deterministic:
             a = np.tanh(mu)
         else:
