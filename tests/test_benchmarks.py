@@ -26,7 +26,18 @@ TINY = {
     "episodes_to_bar.py": ["--env", "Empty-5x5", "--seeds", "10", "--episodes", "50"],
     "claim_noise.py": [],
     "sb3_point_maze.py": ["--table", "."],  # the archive's table: no training, no SB3 needed
-    "study_workers.py": ["--env", "Empty-5x5", "--seeds", "2", "--episodes", "50", "--pairs", "1"],
+    "study_workers.py": [
+        "--algo",
+        "ddqn-her",
+        "--env",
+        "Empty-5x5",
+        "--seeds",
+        "2",
+        "--episodes",
+        "50",
+        "--pairs",
+        "1",
+    ],
     "checkpoint_cost.py": ["--env", "Empty-5x5", "--episodes", "100", "--pairs", "1"],
     "greedy_test_speed.py": ["--train", "20", "--episodes", "5", "--repeats", "1"],
 }
