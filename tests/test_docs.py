@@ -66,31 +66,27 @@ def test_the_readme_is_a_short_front_door():
 
 
 DEVELOPMENT_LOG = re.compile(r"#[0-9]{2}\b|rule [0-9a-f]{7}|\brows? [0-9]+|session [0-9]+|shared/reference")
+MACHINE_RUN_PATH = re.compile(r"(?<![\w.])/[^\s`'\"()]*/runs/")
+
+
+def found_in(pattern: re.Pattern, sources) -> list[str]:
+    """Every match of ``pattern`` in the files, as ``path:line: match``."""
+    return [
+        f"{path.relative_to(ROOT)}:{n}: {match.group(0)}"
+        for path in sources
+        for n, line in enumerate(path.read_text().splitlines(), 1)
+        for match in pattern.finditer(line)
+    ]
 
 
 def test_no_issue_numbers_commit_rules_or_row_numbers_for_users():
     sources = [*PAGES, *sorted((ROOT / "src").rglob("*.py")), *sorted((ROOT / "src").rglob("*.yaml"))]
-    found = [
-        f"{path.relative_to(ROOT)}:{n}: {match.group(0)}"
-        for path in sources
-        for n, line in enumerate(path.read_text().splitlines(), 1)
-        for match in DEVELOPMENT_LOG.finditer(line)
-    ]
-    assert found == []
-
-
-MACHINE_RUN_PATH = re.compile(r"(?<![\w.])/[^\s`'\"()]*/runs/")
+    assert found_in(DEVELOPMENT_LOG, sources) == []
 
 
 def test_no_page_names_a_run_by_the_path_of_the_machine_it_ran_on():
     """Recorded run paths are shown from their results/runs/ or runs/ folder on (``archive_name``)."""
-    found = [
-        f"{path.relative_to(ROOT)}:{n}: {match.group(0)}"
-        for path in PAGES
-        for n, line in enumerate(path.read_text().splitlines(), 1)
-        for match in MACHINE_RUN_PATH.finditer(line)
-    ]
-    assert found == []
+    assert found_in(MACHINE_RUN_PATH, PAGES) == []
 
 
 @pytest.mark.skipif(not (ROOT / "mkdocs.yml").is_file(), reason="no site configuration")
