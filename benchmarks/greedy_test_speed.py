@@ -40,8 +40,8 @@ from subgoal.learners.sac import GoalSAC
 
 @contextmanager
 def without_savings(run):
-    """A torch actor, a forward pass for every ``act`` and at most 64 searches kept: what the test
-    cost before."""
+    """A torch actor, a Q row computed at every low-level step (none kept) and at most 64 searches
+    kept: what the test cost before."""
     known_q, kept, numpy_actor = GoalDDQN.known_q, vicinity.SEARCH_CACHE_BYTES, GoalSAC.actor_out
 
     @torch.no_grad()

@@ -67,7 +67,7 @@ class DDQNConfig:
         validate_learner(self, prefix)
 
 
-# Q rows ``act`` keeps between updates (about 200 bytes each): a test's distinct pairs many times over.
+# Q rows kept between updates (``known_q``; about 200 bytes each): a test's distinct pairs many times over.
 MAX_ACT_ROWS = 200_000
 
 
@@ -195,7 +195,7 @@ class GoalDDQN:
         self.version = 0  # bumped by every update; greedy caches key on it
         self._numpy_version = -1
         self._numpy_layers: list[tuple[np.ndarray, np.ndarray]] = []
-        self._rows: dict[tuple[int, int], np.ndarray] = {}  # act's Q rows at ``_numpy_version``
+        self._rows: dict[tuple[int, int], np.ndarray] = {}  # the kept Q rows at ``_numpy_version``
         self._pose_np, self._goal_np = self.encoder.pose_np, self.encoder.goal_np
         self.gradient_steps = 0
 
@@ -234,8 +234,10 @@ class GoalDDQN:
             self.forget_q()
 
     def act(self, pose: int, goal: int, exclude: set[int] | frozenset[int] = frozenset()) -> int:
-        """Greedy action for one (pose, goal), without torch overhead; the hierarchies call this every step.
-        With ``exclude``, the best action outside it (the plain greedy one if it holds them all)."""
+        """Greedy action for one (pose, goal), without torch overhead: the kept row, else ``numpy_q``'s
+        remembered, then ``best_action``, as a low run reads its rows (``LowLevel.walk``, which yields
+        the read instead). With ``exclude``, the best action outside it (the plain greedy one if it
+        holds them all)."""
         q = self.known_q(pose, goal)
         if q is None:
             q = self.remember_q(pose, goal, self.numpy_q(pose, goal))
