@@ -4,6 +4,7 @@ by the same rule as ``subgoal choose`` on the checkpoints."""
 
 from __future__ import annotations
 
+import json
 import shutil
 
 import yaml
@@ -75,9 +76,9 @@ def test_a_missing_sweep_is_made_on_the_next_study_run_while_its_checkpoint_exis
     (run / SWEEP_FILE).unlink()
     capsys.readouterr()
     assert main(["study", str(path), "--out", str(out), "--status"]) == 0
-    assert "options sweep is due" in capsys.readouterr().out
+    assert "tests after training (options sweep, also_test) are due" in capsys.readouterr().out
     assert main(["study", str(path), "--out", str(out)]) == 0
-    assert "swept" in capsys.readouterr().out
+    assert "tested" in capsys.readouterr().out
     again = read_json(run / SWEEP_FILE)
     assert [[outcome(c["validation"]), outcome(c["test"])] for c in again["candidates"]] == [
         [outcome(c["validation"]), outcome(c["test"])] for c in first["candidates"]
@@ -105,5 +106,41 @@ def test_a_sweep_may_be_added_to_a_finished_study_and_bad_candidates_are_refused
     ):
         capsys.readouterr()
         assert main(["study", str(_write(tmp_path, {**spec, "choose": choose_key}, "c.yaml")), "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert message in err and "\n" not in err, err
+
+
+def test_also_test_tests_a_trial_with_another_setting_after_training_as_subgoal_eval_does(tmp_path, capsys):
+    spec = {k: v for k, v in STUDY.items() if k != "choose"} | {
+        "algos": ["sorb", "ddqn-her"],
+        "seeds": 1,
+        "also_test": {"sorb": {"agent.edges": "oracle"}},
+    }
+    out = tmp_path / "out"
+    path = _write(tmp_path, spec)
+    assert main(["study", str(path), "--out", str(out)]) == 0
+    run = out / "trials" / "sorb-Empty-5x5-s0"
+    extra = read_json(run / "test-edges=oracle.json")
+    assert extra["test_options"] == {"edges": "oracle"} and "stream" not in extra
+    assert not list((out / "trials" / "ddqn-her-Empty-5x5-s0").glob("test-edges*"))  # only the algorithm named
+    capsys.readouterr()
+    assert main(["eval", str(run), "--set", "agent.edges=oracle", "--episodes", "40", "--json"]) == 0
+    assert outcome(extra) == outcome(json.loads(capsys.readouterr().out))
+    assert extra["graph_edges"] != read_json(run / "test.json")["graph_edges"]  # not the trial's own test
+    report = (out / "report.md").read_text()
+    assert "| sorb-Empty-5x5 | edges=oracle | 1 of 1 (0) |" in report
+    (run / "test-edges=oracle.json").unlink()
+    assert main(["study", str(path), "--out", str(out), "--status"]) == 0
+    assert "tests after training (options sweep, also_test) are due" in capsys.readouterr().out
+    assert main(["study", str(path), "--out", str(out)]) == 0
+    assert outcome(read_json(run / "test-edges=oracle.json")) == outcome(extra)
+    for also, message in (
+        ({"sorb": {"agent.lr": 0.1}}, "also_test.sorb: only the test-time options of sorb change a trained agent"),
+        ({"lrgp": {"agent.edges": "oracle"}}, "also_test.lrgp: no such algorithm in the study"),
+        ({"sorb": {"agent.edges": "exact"}}, "edges"),
+        ({"sorb": ["agent.edges=oracle"]}, "also_test.sorb must map"),
+    ):
+        capsys.readouterr()
+        assert main(["study", str(_write(tmp_path, {**spec, "also_test": also}, "c.yaml")), "--out", str(out)]) == 2
         err = capsys.readouterr().err.strip()
         assert message in err and "\n" not in err, err

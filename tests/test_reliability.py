@@ -49,8 +49,11 @@ def test_overwrite_replaces_only_a_marked_run_and_only_its_files(tmp_path, capsy
 
     run = train(tmp_path, "run", episodes=25)
     (run / "notes.txt").write_text("mine")
+    for written_later in ("options.json", "test-edges=oracle.json"):  # a study's tests after training
+        (run / written_later).write_text("{}")
     assert main(fast_train(run, "--overwrite", algo="ddqn", episodes=25)) == 0
     assert (run / "notes.txt").read_text() == "mine"
+    assert not (run / "options.json").exists() and not (run / "test-edges=oracle.json").exists()
     assert json.loads((run / "test.json").read_text())["algo"] == "ddqn"
 
     # a run killed after its marker and before its configuration never began: it is simply started

@@ -109,12 +109,10 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     if args.episodes <= 0:
         raise UsageError(f"--episodes must be positive, got {args.episodes}")
     trainer = Trainer.load(args.run, quiet=True)
-    trainer.set_test_options(options)
     if trainer.episode == 0:
         print(f"subgoal eval: error: {args.run} has no checkpoint yet", file=sys.stderr)
         return 2
-    result = trainer.final_test(episodes=args.episodes, seed=args.seed, write=False, stream=args.stream)
-    result["test_options"] = options.get("agent", {})
+    result = trainer.test_with(options, episodes=args.episodes, seed=args.seed, stream=args.stream)
     if args.out:
         atomic_write_json(args.out, result)
     if args.json:
@@ -271,7 +269,7 @@ def _study_status(study, out: Path, only: list[str] | None) -> int:
     for s in states:
         if s["state"] == "finished":
             detail = f"test success {s['success']:.3f}" + (", adopted" if s["adopted"] else "")
-            detail += SWEEP_NOTES.get(s["sweep"], "")
+            detail += AFTER_TRAINING_NOTES.get(s["after_training"], "")
         elif s["state"] == "failed":
             detail = s["error"]
         elif s["state"] == "not started":
@@ -299,9 +297,9 @@ def _study_status(study, out: Path, only: list[str] | None) -> int:
 
 
 STATES = ("finished", "running", "interrupted", "failed", "not started")
-SWEEP_NOTES = {
-    "due": "; its options sweep is due (the next study run makes it)",
-    "lost": "; its options sweep was never made and its checkpoint is gone (retrain it to make one)",
+AFTER_TRAINING_NOTES = {
+    "due": "; its tests after training (options sweep, also_test) are due (the next study run makes them)",
+    "lost": "; its tests after training were never made and its checkpoint is gone (retrain it to make them)",
 }
 
 

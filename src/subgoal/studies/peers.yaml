@@ -9,7 +9,7 @@ description: >-
   hundreds of megabytes in the larger worlds. Beside the worlds the options were chosen on, three
   no option was chosen on: FourRooms 15x15 slipping a quarter of its actions, one Spiral and one
   RoomGrid. LRGP's trials also sweep the general options of the goal-stack hierarchies after
-  training, and the report adds LRGP with the combination chosen on validation draws. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3), its high level taking the original code's five critic steps an episode (agent.high.updates_per_episode; the default is 2). In FourRooms 15x15 and its slipping variant RCVL's and LRGP's greedy episodes spend at most H_h proposals (agent.test_budget_factor: 1; the default, and the size rule's value in the longer worlds, is 2).
+  training, and the report adds LRGP with the combination chosen on validation draws. RCVL learns at Tables A.3-A.4's 3e-4 on both levels (agent.low.lr, agent.high.lr; the default is 1e-3), its high level taking the original code's five critic steps an episode (agent.high.updates_per_episode; the default is 2). In FourRooms 15x15 and its slipping variant RCVL's and LRGP's greedy episodes spend at most H_h proposals (agent.test_budget_factor: 1; the default, and the size rule's value in the longer worlds, is 2). SoRB's trials are also tested with exact shortest steps as the graph's edge weights (agent.edges: oracle, test-edges=oracle.json): an upper bound for any planner over the same nodes and low level, which says how much of SoRB's shortfall is its value estimates' and how much its low level's walking.
 algos: [rcvl, lrgp, sorb, hierq, hierq@three-levels, ddqn-her]
 algo_set:
   lrgp: {agent.goal_mode: pose}
@@ -38,3 +38,5 @@ choose:
     agent.retry_stuck: [false, true]
     agent.retry_loops: [false, true]
     agent.low_break_loops: [false, true]
+also_test:
+  sorb: {agent.edges: oracle}

@@ -15,7 +15,11 @@ description: 'RCVL beside the peers a researcher would compare it with, on the s
   code''s five critic steps an episode (agent.high.updates_per_episode; the default
   is 2). In FourRooms 15x15 and its slipping variant RCVL''s and LRGP''s greedy episodes
   spend at most H_h proposals (agent.test_budget_factor: 1; the default, and the size
-  rule''s value in the longer worlds, is 2).'
+  rule''s value in the longer worlds, is 2). SoRB''s trials are also tested with exact
+  shortest steps as the graph''s edge weights (agent.edges: oracle, test-edges=oracle.json):
+  an upper bound for any planner over the same nodes and low level, which says how
+  much of SoRB''s shortfall is its value estimates'' and how much its low level''s
+  walking.'
 algos:
 - rcvl
 - lrgp
@@ -75,3 +79,6 @@ choose:
     agent.low_break_loops:
     - false
     - true
+also_test:
+  sorb:
+    agent.edges: oracle

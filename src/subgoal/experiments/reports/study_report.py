@@ -68,6 +68,7 @@ def study_report(study_dir: Path) -> str:
     lines += _chosen_note(chosen)
     lines += _differences_note(differing)
     lines += _planner_table(rows)
+    lines += _also_tested_table(study_dir, by_condition)
     lines += _comparisons_by_world(rows, runs)
     lines += _claims_section(study_dir, study, by_condition, runs)
     lines += _figure(study_dir, by_condition, runs)
@@ -261,6 +262,53 @@ def _differences_note(differing) -> list[str]:
     return lines + [
         f"- {condition}, seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}: {', '.join(diffs)}"
         for (condition, diffs), seeds in differing.items()
+    ]
+
+
+ALSO_TESTED_FIGURES = {
+    "success_rate": ("test success", "{:.3f}"),
+    "steps_over_optimal": ("steps / optimal", "{:.3f}"),
+    "low_success": ("low-level success", "{:.3f}"),
+    "subgoals_per_episode": ("subgoals", "{:.2f}"),
+}
+
+
+def _also_tested_table(study_dir: Path, by_condition) -> list[str]:
+    """The tests with other test-time settings (the study's ``also_test``) beside each trial's own,
+    over the finished trials that have both: a bound or a probe, never a row of the tables above."""
+    from subgoal.experiments.studies.spec import extra_test_file
+
+    lines = []
+    for condition in sorted(by_condition):
+        rows = by_condition[condition]
+        for setting in rows[0][0].also_test:
+            name = extra_test_file(setting)
+            pairs = [
+                (test, read_json(trial_dir(study_dir, t) / name))
+                for t, test in rows
+                if (trial_dir(study_dir, t) / name).is_file()
+            ]
+            if not pairs:
+                continue
+            cells = []
+            for key, (_, form) in ALSO_TESTED_FIGURES.items():
+                own, other = (np.nanmean([pair[i].get(key, np.nan) for pair in pairs]) for i in (0, 1))
+                cells.append(f"{form.format(own)} → {form.format(other)}" if np.isfinite(own) else "–")
+            setting_text = ", ".join(f"{k.removeprefix('agent.')}={v}" for k, v in setting.items())
+            seeds = ", ".join(str(test["seed"]) for test, _ in pairs)
+            cells = [setting_text, f"{len(pairs)} of {len(rows)} ({seeds})", *cells]
+            lines.append(f"| {condition} | " + " | ".join(cells) + " |")
+    if not lines:
+        return []
+    return [
+        "",
+        "Each trial also tested after training with the test-time settings of the study's `also_test`, on its "
+        "own test draws (`test-SETTING.json` beside its test.json): its own test → the other, mean over the "
+        "finished trials that have both. Never chosen, never a row of the tables above.",
+        "",
+        "| condition | setting | seeds | " + " | ".join(label for label, _ in ALSO_TESTED_FIGURES.values()) + " |",
+        "|---" * (len(ALSO_TESTED_FIGURES) + 3) + "|",
+        *lines,
     ]
 
 

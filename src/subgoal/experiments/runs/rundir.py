@@ -29,7 +29,8 @@ RUN_FILES = (
     "diagnostics.csv",
     "map.txt",
     "test.json",
-    "test-ep*.json",
+    "test-*.json",  # interim tests (test-ep10000.json) and tests with other options (test-edges=oracle.json)
+    "options.json",  # a study's options sweep
     "events.out.tfevents.*",
     "error.txt",
     "adopted.json",

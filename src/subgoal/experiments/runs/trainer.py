@@ -376,6 +376,14 @@ class Trainer:
         is untouched: only how the agent acts."""
         apply_test_options(self.cfg, options)
 
+    def test_with(self, options: dict, episodes: int | None = None, seed: int | None = None, stream: str = "test"):
+        """``final_test`` with changed test-time options (nested, as ``--set`` gives them), never
+        written to test.json, the options named in the result."""
+        self.set_test_options(options)
+        result = self.final_test(episodes=episodes, seed=seed, write=False, stream=stream)
+        result["test_options"] = options.get("agent", {})
+        return result
+
     def _budget_spent(self) -> bool:
         budget = self.cfg.protocol.max_env_steps
         return bool(budget) and self.env_steps >= budget

@@ -45,27 +45,45 @@ def agent_differences(run_dir: Path, config) -> list[str]:
     ]
 
 
-def sweep_state(path: Path, trial: Trial) -> str | None:
-    """The trial's options sweep (its study's ``choose``): None when it has none to make, ``done``,
-    ``due`` (its final checkpoint is at hand) or ``lost`` (finished, and its checkpoint is gone: a
-    trial archived without it, or adopted)."""
-    from subgoal.experiments.runs.checkpoint import latest_checkpoint
+def after_training_files(trial: Trial) -> list[str]:
+    """The files a trial writes after its training: its options sweep (the study's ``choose``) and
+    its tests with other test-time settings (``also_test``)."""
     from subgoal.experiments.studies.choose import SWEEP_FILE
+    from subgoal.experiments.studies.spec import extra_test_file
 
-    if not trial.choose:
+    return ([SWEEP_FILE] if trial.choose else []) + [extra_test_file(s) for s in trial.also_test]
+
+
+def after_training_state(path: Path, trial: Trial) -> str | None:
+    """The trial's tests after training: None when it has none to make, ``done``, ``due`` (its final
+    checkpoint is at hand) or ``lost`` (finished, and its checkpoint is gone: a trial archived
+    without it, or adopted)."""
+    from subgoal.experiments.runs.checkpoint import latest_checkpoint
+
+    files = after_training_files(trial)
+    if not files:
         return None
-    if (path / SWEEP_FILE).is_file():
+    if all((path / f).is_file() for f in files):
         return "done"
     if not (path / "test.json").is_file() or latest_checkpoint(path / "checkpoints") is not None:
         return "due"
     return "lost"
 
 
-def _sweep(path: Path, trial: Trial) -> None:
+def _test_after_training(path: Path, trial: Trial) -> None:
+    """Write the missing files of ``after_training_files``."""
+    from subgoal.experiments.config import dotted_to_nested
     from subgoal.experiments.files import atomic_write_json
+    from subgoal.experiments.runs.trainer import Trainer
     from subgoal.experiments.studies.choose import SWEEP_FILE, sweep_run
+    from subgoal.experiments.studies.spec import extra_test_file
 
-    atomic_write_json(path / SWEEP_FILE, sweep_run(path, list(trial.choose)))
+    if trial.choose and not (path / SWEEP_FILE).is_file():
+        atomic_write_json(path / SWEEP_FILE, sweep_run(path, list(trial.choose)))
+    for setting in trial.also_test:
+        if not (path / extra_test_file(setting)).is_file():  # as `subgoal eval --set ... --out` writes it
+            result = Trainer.load(path, quiet=True).test_with(dotted_to_nested(setting))
+            atomic_write_json(path / extra_test_file(setting), result)
 
 
 def foreign_run(run_dir: Path, trial: Trial) -> str | None:
@@ -117,7 +135,7 @@ def trial_state(study_dir: Path, trial: Trial) -> dict:
             "episode": episodes,
             "success": test.get("success_rate"),
             "adopted": adopted,
-            "sweep": sweep_state(path, trial),
+            "after_training": after_training_state(path, trial),
         }
     if (path / "metrics.csv").is_file():
         rows = read_metric_rows(path / "metrics.csv", numeric=("episode", "env_steps"))
@@ -140,14 +158,15 @@ def run_trial(spec: dict, out: str) -> dict:
     from subgoal.experiments.studies.spec import Trial
 
     torch.set_num_threads(1)
-    trial = Trial(**{**spec, "point": tuple(tuple(p) for p in spec["point"]), "choose": tuple(spec["choose"])})
+    point = tuple(tuple(p) for p in spec["point"])
+    trial = Trial(**{**spec, "point": point, "choose": tuple(spec["choose"]), "also_test": tuple(spec["also_test"])})
     path = Path(out)
     try:
         if (path / "test.json").is_file():
-            if sweep_state(path, trial) != "due":
+            if after_training_state(path, trial) != "due":
                 return {"name": trial.name, "status": "skipped"}
-            _sweep(path, trial)
-            return {"name": trial.name, "status": "swept"}
+            _test_after_training(path, trial)
+            return {"name": trial.name, "status": "tested"}
         if is_run_dir(path):
             trainer = Trainer.resume(path, quiet=True)
             status = "resumed"
@@ -155,8 +174,7 @@ def run_trial(spec: dict, out: str) -> dict:
             trainer = Trainer.create(trial.config(), path, quiet=True)
             status = "finished"
         trainer.train()
-        if trial.choose:
-            _sweep(path, trial)
+        _test_after_training(path, trial)
         (path / "error.txt").unlink(missing_ok=True)
         return {"name": trial.name, "status": status}
     except RunBusyError as exc:  # another live process trains it: leave its directory alone
@@ -184,7 +202,7 @@ def run_trials(
         path = trial_dir(study_dir, trial)
         if foreign := foreign_run(path, trial):
             done.append({"name": trial.name, "status": "failed", "error": foreign})
-        elif (path / "test.json").is_file() and sweep_state(path, trial) != "due":
+        elif (path / "test.json").is_file() and after_training_state(path, trial) != "due":
             done.append({"name": trial.name, "status": "skipped"})
         else:
             pending.append((asdict(trial), str(path)))

@@ -26,6 +26,10 @@ A study file::
                                        # optional, per algorithm: test-time options whose every combination
                                        # each trial validates and tests after training (choose.py); the
                                        # report adds the condition with the combination chosen on validation
+    also_test: {sorb: {agent.edges: oracle}}
+                                       # optional, per algorithm: test-time settings (a mapping, or a list
+                                       # of them) each trial also tests on its test draws after training,
+                                       # into test-edges=oracle.json; never chosen, reported beside
 
 Everything is checked (keys, algorithms, worlds, every trial's configuration)
 before anything runs.
@@ -64,6 +68,7 @@ STUDY_KEYS = {
     "conclusion",
     "claims",
     "choose",
+    "also_test",
 }
 
 
@@ -86,6 +91,7 @@ class Trial:
     overrides: dict = field(hash=False)
     point: tuple = ()  # ((dotted key, value), ...) of the grid
     choose: tuple = field(default=(), hash=False)  # the test-time candidates to sweep: dotted key -> value each
+    also_test: tuple = field(default=(), hash=False)  # test-time settings tested after training: dotted key -> value
 
     @property
     def condition(self) -> str:
@@ -166,6 +172,7 @@ def parse_study(spec: dict, source: str = "study") -> Study:
         )
     claims = parse_claims(spec.get("claims"), conditions, source)
     trials = _with_choices(spec, source, algos, trials)
+    trials = _with_extra_tests(spec, source, algos, trials)
     return Study(spec["name"], spec.get("description", ""), trials, thesis, spec, claims)
 
 
@@ -317,33 +324,82 @@ def _per_algorithm(mapping, where: str, algos: list[str]) -> dict[str, dict]:
     return mapping
 
 
+def _entry_of(trial: Trial, mapping: dict) -> str | None:
+    """The study entry of ``mapping`` that names the trial: ``algo@preset`` before ``algo``."""
+    return next((e for e in (f"{trial.algo}@{trial.preset}", trial.algo) if e in mapping), None)
+
+
+def _settings_per_trial(trials: list[Trial], mapping: dict, settings_of, where: str) -> list[tuple]:
+    """For each trial, the test-time settings ``settings_of(mapping[entry])`` of its entry, each
+    checked as a trained run of that entry takes it."""
+    by_entry: dict[str, tuple] = {}
+    out = []
+    for trial in trials:
+        entry = _entry_of(trial, mapping)
+        if entry is not None and entry not in by_entry:
+            settings = settings_of(mapping[entry])
+            for setting in settings:
+                try:
+                    apply_test_options(trial.config(), dotted_to_nested(setting))
+                except UsageError as exc:
+                    raise UsageError(f"{where}.{entry}: {exc}") from None
+            by_entry[entry] = tuple(settings)
+        out.append(by_entry.get(entry, ()))
+    return out
+
+
+def _checked_entries(mapping, key: str, source: str, algos: list[str], shape_ok, shape: str) -> dict:
+    if not isinstance(mapping, dict):
+        raise UsageError(f"{source}: {key!r} must map algorithms to {shape}")
+    for entry, value in mapping.items():
+        if entry not in algos:
+            raise UsageError(f"{source}: {key}.{entry}: no such algorithm in the study ({', '.join(algos)})")
+        if not shape_ok(value):
+            raise UsageError(f"{source}: {key}.{entry} must map {shape}")
+    return mapping
+
+
 def _with_choices(spec: dict, source: str, algos: list[str], trials: list[Trial]) -> list[Trial]:
     """The trials, each with the candidates of its algorithm's entry in ``choose`` (checked: test-time
     options of that algorithm, every combination a valid configuration)."""
-    choose = spec.get("choose") or {}
-    if not isinstance(choose, dict):
-        raise UsageError(f"{source}: 'choose' must map algorithms to options and their values")
-    for entry, options in choose.items():
-        if entry not in algos:
-            raise UsageError(f"{source}: choose.{entry}: no such algorithm in the study ({', '.join(algos)})")
-        if not isinstance(options, dict) or not options or not all(isinstance(v, list) and v for v in options.values()):
-            raise UsageError(f"{source}: choose.{entry} must map test-time options to non-empty lists of values")
-    by_entry, out = {}, []
-    for trial in trials:
-        entry = next((e for e in (f"{trial.algo}@{trial.preset}", trial.algo) if e in choose), None)
-        if entry is None:
-            out.append(trial)
-            continue
-        if entry not in by_entry:
-            candidates = combinations([[(k, v) for v in values] for k, values in choose[entry].items()])
-            for candidate in candidates:  # as a trained run takes them
-                try:
-                    apply_test_options(trial.config(), dotted_to_nested(candidate))
-                except UsageError as exc:
-                    raise UsageError(f"{source}: choose.{entry}: {exc}") from None
-            by_entry[entry] = tuple(candidates)
-        out.append(replace(trial, choose=by_entry[entry]))
-    return out
+    choose = _checked_entries(
+        spec.get("choose") or {},
+        "choose",
+        source,
+        algos,
+        lambda o: isinstance(o, dict) and o and all(isinstance(v, list) and v for v in o.values()),
+        "test-time options to non-empty lists of values",
+    )
+
+    def candidates(options: dict) -> list[dict]:
+        return combinations([[(k, v) for v in values] for k, values in options.items()])
+
+    per_trial = _settings_per_trial(trials, choose, candidates, f"{source}: choose")
+    return [replace(t, choose=c) if c else t for t, c in zip(trials, per_trial)]
+
+
+def extra_test_file(setting: dict) -> str:
+    """The file of a trial's test with a test-time setting: ``test-edges=oracle.json``."""
+    return "test-" + ",".join(f"{_short_key(k)}={_slug(v)}" for k, v in setting.items()) + ".json"
+
+
+def _with_extra_tests(spec: dict, source: str, algos: list[str], trials: list[Trial]) -> list[Trial]:
+    """The trials, each with the settings of its algorithm's entry in ``also_test`` (a mapping of
+    test-time options to one value each, or a list of such mappings)."""
+
+    def is_setting(value) -> bool:
+        return isinstance(value, dict) and bool(value) and all(isinstance(k, str) for k in value)
+
+    also = _checked_entries(
+        spec.get("also_test") or {},
+        "also_test",
+        source,
+        algos,
+        lambda v: is_setting(v) or (isinstance(v, list) and bool(v) and all(map(is_setting, v))),
+        "test-time options to one value each (or list such mappings)",
+    )
+    per_trial = _settings_per_trial(trials, also, lambda v: v if isinstance(v, list) else [v], f"{source}: also_test")
+    return [replace(t, also_test=a) if a else t for t, a in zip(trials, per_trial)]
 
 
 def _refuse_colliding_names(trials: list[Trial], source: str) -> None:
@@ -378,9 +434,9 @@ def bundled_studies() -> list[str]:
     return sorted(p.stem for p in folder.glob("*.yaml"))
 
 
-# Keys that change no trial's training (they word the report, or add a sweep after it): a study
+# Keys that change no trial's training (they word the report, or add tests after it): a study
 # directory may be resumed under a file that sets them anew.
-REPORT_KEYS = {"description", "thesis", "conclusion", "claims", "choose"}
+REPORT_KEYS = {"description", "thesis", "conclusion", "claims", "choose", "also_test"}
 
 
 def same_trials(spec: dict, other: dict) -> bool:
