@@ -54,6 +54,25 @@ def test_an_archived_options_sweep_tried_exactly_the_study_s_candidates_on_both_
         assert c["validation"]["seed"] == c["test"]["seed"] == trial.seed
 
 
+EXTRA_TESTS = sorted(f"{p.parent.name}/{p.name}" for p in (PEERS / "trials").glob("*/test-*=*.json"))
+
+
+@pytest.mark.parametrize("path", EXTRA_TESTS)
+def test_an_archived_extra_test_is_a_setting_of_the_study_s_also_test_on_the_trial_s_own_draws(path):
+    from subgoal.experiments.config import dotted_to_nested
+    from subgoal.experiments.studies.spec import extra_test_file
+
+    name, file = path.split("/")
+    study = load_study_dir(PEERS)
+    trial = next(t for t in study.trials if t.name == name)
+    setting = next(s for s in trial.also_test if extra_test_file(s) == file)
+    extra = json.loads((PEERS / "trials" / path).read_text())
+    own = json.loads((PEERS / "trials" / name / "test.json").read_text())
+    assert extra["test_options"] == dotted_to_nested(setting)["agent"] and "stream" not in extra
+    for key in ("seed", "test_seed", "test_episodes", "episodes_trained", "optimal_mean_steps"):
+        assert extra[key] == own[key], key  # the same trained agent on the same test draws
+
+
 STUDIES = PEERS.parent
 KNOWN_DIFFERENCES = Path(__file__).parent / "data" / "archived-differences.txt"
 
