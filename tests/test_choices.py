@@ -87,6 +87,8 @@ def test_a_missing_sweep_is_made_on_the_next_study_run_while_its_checkpoint_exis
     shutil.rmtree(run / "checkpoints")  # as an archived trial: its sweep can no longer be made
     assert main(["study", str(path), "--out", str(out), "--status"]) == 0
     assert "its checkpoint is gone" in capsys.readouterr().out
+    header, _, row = world_summary(out, reference="lrgp").splitlines()[:3]
+    assert header.startswith("| world | lrgp | lrgp (options chosen) |") and row.split(" | ")[2] == "not swept"
     assert main(["study", str(path), "--out", str(out)]) == 0
     assert "skipped" in capsys.readouterr().out and not (run / SWEEP_FILE).exists()
 

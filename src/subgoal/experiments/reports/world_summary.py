@@ -16,7 +16,13 @@ from pathlib import Path
 import numpy as np
 
 from subgoal.errors import UsageError
-from subgoal.experiments.reports.study_report import chosen_trials, finished_trials, grid_point, load_study_dir
+from subgoal.experiments.reports.study_report import (
+    CHOSEN,
+    chosen_trials,
+    finished_trials,
+    grid_point,
+    load_study_dir,
+)
 from subgoal.experiments.studies.claims import LEVEL, MARGINS, Claim, difference_interval, judge
 
 METRIC = "test_success"
@@ -90,18 +96,29 @@ def world_summary(study_dir: Path, reference: str = "rcvl") -> str:
     for rows in by_condition.values():
         for trial, test in rows:
             tests[(trial.env, _column(study, trial))].append(test)
-    for rows in chosen_trials(Path(study_dir), by_condition).values():
+    for rows in by_condition.values():  # a column for each algorithm whose trials sweep options
+        column = f"{_column(study, rows[0][0])} (options chosen)"
+        if rows[0][0].choose and column not in columns:
+            columns.insert(columns.index(_column(study, rows[0][0])) + 1, column)
+    chosen = chosen_trials(Path(study_dir), by_condition)
+    for rows in chosen.values():
         for trial, test in rows:
-            column = f"{_column(study, trial)} (options chosen)"
-            if column not in columns:
-                columns.insert(columns.index(_column(study, trial)) + 1, column)
-            tests[(trial.env, column)].append(test)
+            tests[(trial.env, f"{_column(study, trial)} (options chosen)")].append(test)
+    swept = {name.split(CHOSEN)[0] for name in chosen}
+    unswept = {  # finished trials that sweep options, without every sweep: adopted from another study
+        (rows[0][0].env, f"{_column(study, rows[0][0])} (options chosen)")
+        for condition, rows in by_condition.items()
+        if rows[0][0].choose and condition not in swept
+    }
     lines = [
         f"| world | {' | '.join(columns)} | does a rival match or beat {reference}? |",
         "|---" * (len(columns) + 2) + "|",
     ]
     for world in worlds:
-        cells = [_cell(tests[(world, c)]) if tests[(world, c)] else "–" for c in columns]
+        cells = [
+            _cell(tests[(world, c)]) if tests[(world, c)] else "not swept" if (world, c) in unswept else "–"
+            for c in columns
+        ]
         success = {c: [t["success_rate"] for t in tests[(world, c)]] for c in columns}
         verdict = _verdicts(reference, {c: success[c] for c in columns[1:]}, success[reference])
         lines.append(f"| {world} | {' | '.join(cells)} | {verdict} |")
@@ -111,7 +128,8 @@ def world_summary(study_dir: Path, reference: str = "rcvl") -> str:
         "more, the mean steps over the optimum (on a continuous world, over its lower bound); – not finished. "
         + (
             "'(options chosen)': the same trials tested with the test-time options chosen on validation draws (the "
-            "study's table names them). "
+            "study's table names them); not swept: some finished trial holds no options sweep (one adopted from "
+            "another study, whose checkpoint is gone, or one whose sweep is still to be made). "
             if any(c.endswith(" (options chosen)") for c in columns)
             else ""
         )
