@@ -155,7 +155,8 @@ def _header(study_dir: Path, study: Study, results: list[dict]) -> list[str]:
         f"interquartile mean; the test is {results[0]['test_episodes'] if results else '–'} greedy episodes per "
         "trial. Sample efficiency, median over seeds, in training episodes and in environment steps (which "
         "include preliminary acquisition's): where a 50-episode evaluation first reaches 0.9, and the first "
-        "point from which the mean of the last 10 evaluations (500 episodes) stays ≥ 0.95. Wall-clock per 1000 "
+        "point from which the mean of the last 10 evaluations (500 episodes) stays ≥ 0.95; the first also in "
+        "seconds of training (wall-clock, while other runs shared the cores: an upper bound). Wall-clock per 1000 "
         "training episodes, median over seeds; peak RSS, the largest of the seeds' training processes.",
         "",
     ]
@@ -184,8 +185,10 @@ def _condition_table(study_dir: Path, study: Study, by_condition, runs, adopted,
     lines = [
         "| condition | seeds | test success | success IQM | steps / optimal | mean steps (successes) | optimal "
         "| subgoals | eval ≥ 0.9 at | ≥ 0.95 from | eval ≥ 0.9 at (env steps) | ≥ 0.95 from (env steps) "
-        "| wall s / 1000 ep | peak RSS MB |" + (" final vicinity |" if vicinity else "") + " thesis |",
-        "|---" * (16 if vicinity else 15) + "|",
+        "| eval ≥ 0.9 at (wall s) | wall s / 1000 ep | peak RSS MB |"
+        + (" final vicinity |" if vicinity else "")
+        + " thesis |",
+        "|---" * (17 if vicinity else 16) + "|",
     ]
     if any(is_point_maze(t.env) for rows in by_condition.values() for t, _ in rows):
         lines[:0] = [
@@ -203,6 +206,7 @@ def _condition_table(study_dir: Path, study: Study, by_condition, runs, adopted,
         reach, stay = np.array([sample_efficiency(trial_dir(study_dir, t)) for t, _ in rows]).T
         steps = [sample_efficiency(trial_dir(study_dir, t), unit="env_steps") for t, _ in rows]
         reach_steps, stay_steps = np.array(steps).T
+        reach_wall = np.array([sample_efficiency(trial_dir(study_dir, t), unit="wall_seconds")[0] for t, _ in rows])
         values = {name: [f(r) for r in rs] for name, f in _TEST_METRICS.items()}
         lines.append(
             f"| {condition}{' *' if any(c == condition for c, _ in differing) else ''}"
@@ -215,7 +219,8 @@ def _condition_table(study_dir: Path, study: Study, by_condition, runs, adopted,
             f"| {np.mean([r['optimal_mean_steps'] for r in rs]):.3f} "
             f"| {'–' if np.isnan(subgoals).all() else f'{np.nanmean(subgoals):.2f}'} "
             f"| {_median_episode(reach)} | {_median_episode(stay)} "
-            f"| {_median_episode(reach_steps)} | {_median_episode(stay_steps)} | {per_k:.1f} "
+            f"| {_median_episode(reach_steps)} | {_median_episode(stay_steps)} | {_median_episode(reach_wall)} "
+            f"| {per_k:.1f} "
             f"| {f'{max(rss):,.0f}' if rss else '–'} "
             + (f"| {_mean_of_finite([final_vicinity[t.name] for t, _ in rows])} " if vicinity else "")
             + f"| {thesis.get(condition, '–')} |"

@@ -54,11 +54,11 @@ def sample_efficiency(
     """Where an evaluation first reaches ``reach``, and the first point from which the mean of the
     last ``window`` evaluations (500 episodes, the original's "sr") stays at or above ``stay`` until
     the end (or episode ``until``); NaN when never. Both in ``unit``: a column of metrics.csv,
-    training episodes or environment steps (``env_steps``)."""
+    training episodes, environment steps (``env_steps``) or training seconds (``wall_seconds``)."""
     path = Path(run) / "metrics.csv"
     if not path.is_file():
         return float("nan"), float("nan")
-    rows = [(int(r["episode"]), float(r["success_rate"]), int(r[unit])) for r in read_metric_rows(path)]
+    rows = [(int(r["episode"]), float(r["success_rate"]), float(r[unit])) for r in read_metric_rows(path)]
     rows = [row for row in rows if until is None or row[0] <= until]
     first = next((x for _, sr, x in rows if sr >= reach - _TOLERANCE), float("nan"))
     rates = np.array([sr for _, sr, _ in rows])
