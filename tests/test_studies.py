@@ -277,6 +277,12 @@ def test_study_command_writes_the_report(tmp_path, capsys):
     regridded = write_study(tmp_path, {**spec, "seeds": 3}, "regridded.yaml")
     assert main(["study", str(regridded), "--out", str(out)]) == 2
     assert "holds another study" in capsys.readouterr().err
+    # a third seed planned and not yet trained: two claims rest on the two finished runs alone
+    twice = {**spec, "seeds_per_condition": {"q.lr=0.001": 3}, "claims": spec["claims"] * 2}
+    (out / "study.yaml").write_text(yaml.safe_dump(twice))
+    capsys.readouterr()
+    assert main(["report", "--claims", str(out)]) == 0
+    assert "- 2 claims on tiny/ddqn-her-Empty-5x5-q.lr=0.001 (seeds 0, 1): " in capsys.readouterr().out
 
 
 def test_interval_estimates_on_fixed_data():

@@ -6,6 +6,9 @@ algos:
 envs:
 - FourRooms-15x15
 seeds: 3
+seeds_per_condition:
+  preliminary.flat=False: 5
+  preliminary.flat=True: 5
 preset: thesis
 episodes: 25000
 set:

@@ -7,6 +7,10 @@ algos:
 envs:
 - FourRooms-15x15
 seeds: 3
+seeds_per_condition:
+  preliminary.low_learning=False-low_learning=True: 5
+  preliminary.low_learning=True-low_learning=False: 5
+  preliminary.low_learning=True-low_learning=True: 5
 preset: thesis
 episodes: 25000
 set:

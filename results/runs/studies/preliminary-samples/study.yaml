@@ -6,6 +6,9 @@ algos:
 envs:
 - FourRooms-15x15
 seeds: 3
+seeds_per_condition:
+  preliminary.samples=0: 5
+  preliminary.samples=20000: 5
 preset: thesis
 episodes: 25000
 grid:

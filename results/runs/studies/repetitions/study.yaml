@@ -6,6 +6,10 @@ algos:
 envs:
 - FourRooms-15x15
 seeds: 3
+seeds_per_condition:
+  preliminary.repetitions=1: 5
+  preliminary.repetitions=5: 5
+  preliminary.repetitions=8: 5
 preset: thesis
 episodes: 25000
 set:

@@ -494,12 +494,12 @@ def claims_summary(study_dirs: list[Path]) -> str:
 
 
 def _runs_of(study_dir: Path, study: Study, condition: str) -> tuple[str, ...]:
-    """The runs behind a condition's trials: an adopted trial's source, else the trial itself."""
+    """The runs behind a condition's finished trials: an adopted trial's source, else the trial itself."""
     sources = []
     for trial in study.trials:
-        if trial.condition != condition:
-            continue
         folder = trial_dir(study_dir, trial)
+        if trial.condition != condition or not (folder / "test.json").is_file():
+            continue
         adopted = folder / "adopted.json"
         if adopted.is_file():  # a trial of another study, or a run of its own
             source = Path(read_json(adopted)["source"])
