@@ -116,7 +116,7 @@ def test_also_test_tests_a_trial_with_another_setting_after_training_as_subgoal_
     spec = {k: v for k, v in STUDY.items() if k != "choose"} | {
         "algos": ["sorb", "ddqn-her"],
         "seeds": 1,
-        "also_test": {"sorb": {"agent.edges": "oracle"}},
+        "also_test": {"sorb": [{"agent.edges": "oracle"}, {"agent.waypoint_match": "cell"}]},
     }
     out = tmp_path / "out"
     path = _write(tmp_path, spec)
@@ -129,6 +129,9 @@ def test_also_test_tests_a_trial_with_another_setting_after_training_as_subgoal_
     assert main(["eval", str(run), "--set", "agent.edges=oracle", "--episodes", "40", "--json"]) == 0
     assert outcome(extra) == outcome(json.loads(capsys.readouterr().out))
     assert extra["graph_edges"] != read_json(run / "test.json")["graph_edges"]  # not the trial's own test
+    by_cell = read_json(run / "test-waypoint_match=cell.json")  # the first setting does not carry over
+    assert by_cell["test_options"] == {"waypoint_match": "cell"}
+    assert by_cell["graph_edges"] == read_json(run / "test.json")["graph_edges"]
     report = (out / "report.md").read_text()
     assert "| sorb-Empty-5x5 | edges=oracle | 1 of 1 (0) |" in report
     (run / "test-edges=oracle.json").unlink()

@@ -19,7 +19,7 @@ from subgoal.experiments.config import load_yaml
 from subgoal.experiments.files import archive_name, read_json
 from subgoal.experiments.reports.intervals import BOOTSTRAP_REPS, improvement_probabilities, interval_estimates
 from subgoal.experiments.reports.plots import panel_figure, read_metrics
-from subgoal.experiments.reports.tables import sample_efficiency
+from subgoal.experiments.reports.tables import sample_efficiencies
 from subgoal.experiments.studies.claims import LEVEL, METRICS, VERDICTS
 from subgoal.experiments.studies.executors import agent_differences, trial_dir
 from subgoal.experiments.studies.spec import Study, parse_study
@@ -203,10 +203,10 @@ def _condition_table(study_dir: Path, study: Study, by_condition, runs, adopted,
         subgoals = [r.get("subgoals_per_episode", float("nan")) for r in rs]
         per_k = np.median([1000 * r["wall_seconds"] / r["episodes_trained"] for r in rs])
         rss = [r["peak_rss_mb"] for r in rs if "peak_rss_mb" in r]  # older tests lack it
-        reach, stay = np.array([sample_efficiency(trial_dir(study_dir, t)) for t, _ in rows]).T
-        steps = [sample_efficiency(trial_dir(study_dir, t), unit="env_steps") for t, _ in rows]
-        reach_steps, stay_steps = np.array(steps).T
-        reach_wall = np.array([sample_efficiency(trial_dir(study_dir, t), unit="wall_seconds")[0] for t, _ in rows])
+        units = ("episode", "env_steps", "wall_seconds")
+        # (trial, unit, reach / stay) -> per unit, the seeds' reach and stay
+        found = np.array([sample_efficiencies(trial_dir(study_dir, t), units) for t, _ in rows]).transpose(1, 2, 0)
+        (reach, stay), (reach_steps, stay_steps), (reach_wall, _) = found
         values = {name: [f(r) for r in rs] for name, f in _TEST_METRICS.items()}
         lines.append(
             f"| {condition}{' *' if any(c == condition for c, _ in differing) else ''}"

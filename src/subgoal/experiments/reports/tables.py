@@ -55,20 +55,34 @@ def sample_efficiency(
     last ``window`` evaluations (500 episodes, the original's "sr") stays at or above ``stay`` until
     the end (or episode ``until``); NaN when never. Both in ``unit``: a column of metrics.csv,
     training episodes, environment steps (``env_steps``) or training seconds (``wall_seconds``)."""
+    return sample_efficiencies(run, (unit,), reach, stay, window, until)[0]
+
+
+def sample_efficiencies(
+    run: Path,
+    units: tuple[str, ...],
+    reach: float = 0.9,
+    stay: float = 0.95,
+    window: int = 10,
+    until: int | None = None,
+) -> list[tuple[float, float]]:
+    """``sample_efficiency`` in each of ``units``, from one read of the run's metrics.csv."""
     path = Path(run) / "metrics.csv"
     if not path.is_file():
-        return float("nan"), float("nan")
-    rows = [(int(r["episode"]), float(r["success_rate"]), float(r[unit])) for r in read_metric_rows(path)]
-    rows = [row for row in rows if until is None or row[0] <= until]
-    first = next((x for _, sr, x in rows if sr >= reach - _TOLERANCE), float("nan"))
-    rates = np.array([sr for _, sr, _ in rows])
-    rolling = [rates[max(0, k - window + 1) : k + 1].mean() for k in range(len(rows))]
-    stays = float("nan")
-    for (_, _, x), mean in zip(reversed(rows), reversed(rolling)):
-        if mean < stay - _TOLERANCE:  # a window summing to exactly 9.5 of 10 is 0.95, not 0.9499999999999998
+        return [(float("nan"), float("nan"))] * len(units)
+    rows = [r for r in read_metric_rows(path) if until is None or int(r["episode"]) <= until]
+    rates = np.array([float(r["success_rate"]) for r in rows])
+    first = next((k for k, sr in enumerate(rates) if sr >= reach - _TOLERANCE), None)
+    stays = None
+    for k in reversed(range(len(rows))):
+        if rates[max(0, k - window + 1) : k + 1].mean() < stay - _TOLERANCE:  # 9.5 of 10 is 0.95, not 0.9499…
             break
-        stays = x
-    return first, stays
+        stays = k
+
+    def at(k: int | None, unit: str) -> float:
+        return float("nan") if k is None else float(rows[k][unit])
+
+    return [(at(first, unit), at(stays, unit)) for unit in units]
 
 
 def collect(runs: list[Path], test_file: str = "test.json") -> dict[str, list[dict]]:

@@ -16,13 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from subgoal.errors import UsageError
-from subgoal.experiments.reports.study_report import (
-    CHOSEN,
-    chosen_trials,
-    finished_trials,
-    grid_point,
-    load_study_dir,
-)
+from subgoal.experiments.reports.study_report import chosen_trials, finished_trials, grid_point, load_study_dir
 from subgoal.experiments.studies.claims import LEVEL, MARGINS, Claim, difference_interval, judge
 
 METRIC = "test_success"
@@ -96,20 +90,21 @@ def world_summary(study_dir: Path, reference: str = "rcvl") -> str:
     for rows in by_condition.values():
         for trial, test in rows:
             tests[(trial.env, _column(study, trial))].append(test)
-    for rows in by_condition.values():  # a column for each algorithm whose trials sweep options
-        column = f"{_column(study, rows[0][0])} (options chosen)"
-        if rows[0][0].choose and column not in columns:
-            columns.insert(columns.index(_column(study, rows[0][0])) + 1, column)
-    chosen = chosen_trials(Path(study_dir), by_condition)
-    for rows in chosen.values():
+
+    def chosen_column(trial) -> str:
+        return f"{_column(study, trial)} (options chosen)"
+
+    sweeping = [rows[0][0] for rows in by_condition.values() if rows[0][0].choose]
+    for trial in sweeping:  # a column for each algorithm whose trials sweep options
+        if chosen_column(trial) not in columns:
+            columns.insert(columns.index(_column(study, trial)) + 1, chosen_column(trial))
+    swept = set()
+    for rows in chosen_trials(Path(study_dir), by_condition).values():
+        swept.add(rows[0][0].condition)
         for trial, test in rows:
-            tests[(trial.env, f"{_column(study, trial)} (options chosen)")].append(test)
-    swept = {name.split(CHOSEN)[0] for name in chosen}
-    unswept = {  # finished trials that sweep options, without every sweep: adopted from another study
-        (rows[0][0].env, f"{_column(study, rows[0][0])} (options chosen)")
-        for condition, rows in by_condition.items()
-        if rows[0][0].choose and condition not in swept
-    }
+            tests[(trial.env, chosen_column(trial))].append(test)
+    # finished trials that sweep options, without every sweep: adopted from another study
+    unswept = {(t.env, chosen_column(t)) for t in sweeping if t.condition not in swept}
     lines = [
         f"| world | {' | '.join(columns)} | does a rival match or beat {reference}? |",
         "|---" * (len(columns) + 2) + "|",
