@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from subgoal.experiments.config import to_dict
-from subgoal.experiments.reports.study_report import load_study_dir
+from subgoal.experiments.reports.study_trials import load_study_dir
 from subgoal.experiments.setup import load_run_config
 from subgoal.experiments.studies.executors import agent_differences, trial_dir
 

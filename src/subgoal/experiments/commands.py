@@ -157,7 +157,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         print("subgoal report: error: give a study directory or run directories", file=sys.stderr)
         return 2
     if args.claims:
-        from subgoal.experiments.reports.study_report import claims_summary
+        from subgoal.experiments.reports.verdicts import claims_summary
 
         print(claims_summary(args.runs), end="")
         return 0

@@ -9,20 +9,20 @@ curves with bootstrap bands. Everything is computed from the trials' files.
 from __future__ import annotations
 
 import math
-from collections import Counter, defaultdict
+from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
-from subgoal.errors import UsageError
-from subgoal.experiments.config import load_yaml
 from subgoal.experiments.files import archive_name, read_json
 from subgoal.experiments.reports.intervals import BOOTSTRAP_REPS, improvement_probabilities, interval_estimates
 from subgoal.experiments.reports.plots import panel_figure, read_metrics
+from subgoal.experiments.reports.study_trials import CHOSEN, chosen_trials, finished_trials, load_study_dir
 from subgoal.experiments.reports.tables import sample_efficiencies
-from subgoal.experiments.studies.claims import LEVEL, METRICS, VERDICTS
+from subgoal.experiments.reports.verdicts import claims_section
+from subgoal.experiments.studies.claims import METRICS
 from subgoal.experiments.studies.executors import agent_differences, trial_dir
-from subgoal.experiments.studies.spec import Study, parse_study
+from subgoal.experiments.studies.spec import Study
 from subgoal.worlds.point_maze import is_point_maze
 
 MIN_SEEDS_FOR_INTERVAL = 5  # with fewer, a bootstrap interval of the mean is about the min-max range
@@ -38,13 +38,6 @@ def _fmt(est: dict | None, key: str = "mean", digits: int = 3, values=None) -> s
         return f"{est[key]:.{digits}f} ({len(values)} seeds: {min(values):.{digits}f}–{max(values):.{digits}f})"
     lo, hi = est[f"{key}_ci"]
     return f"{est[key]:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
-
-
-def load_study_dir(study_dir: Path) -> Study:
-    path = Path(study_dir) / "study.yaml"
-    if not path.is_file():
-        raise UsageError(f"{str(study_dir)!r} is not a study directory (no study.yaml)")
-    return parse_study(load_yaml(path), str(path))
 
 
 def study_report(study_dir: Path) -> str:
@@ -70,7 +63,7 @@ def study_report(study_dir: Path) -> str:
     lines += _planner_table(rows)
     lines += _also_tested_table(study_dir, by_condition)
     lines += _comparisons_by_world(rows, runs)
-    lines += _claims_section(study_dir, study, by_condition, runs)
+    lines += claims_section(study_dir, study, by_condition, runs)
     lines += _figure(study_dir, by_condition, runs)
     lines += _adopted_note(adopted)
     if failed:
@@ -83,46 +76,6 @@ def study_report(study_dir: Path) -> str:
     elif missing:
         lines += ["", f"Not finished: {', '.join(t.name for t in missing)}"]
     return "\n".join(lines) + "\n"
-
-
-def finished_trials(study_dir: Path, study: Study):
-    """The finished trials' tests by condition, the failed trials with their last error line, the rest."""
-    by_condition: dict[str, list] = defaultdict(list)
-    failed, missing = [], []
-    for trial in study.trials:
-        folder = trial_dir(study_dir, trial)
-        if (folder / "test.json").is_file():
-            by_condition[trial.condition].append((trial, read_json(folder / "test.json")))
-        elif (folder / "error.txt").is_file():
-            failed.append((trial, (folder / "error.txt").read_text().strip().splitlines()[-1]))
-        else:
-            missing.append(trial)
-    return by_condition, failed, missing
-
-
-CHOSEN = " chosen: "  # between a condition and the options of its chosen row
-
-
-def chosen_trials(study_dir: Path, by_condition) -> dict[str, list]:
-    """For each condition whose every finished trial holds an options sweep (the study's ``choose``):
-    its trials with the tests of the options chosen on their validation figures, keyed by the
-    condition and the options that differ from those the trials ran with."""
-    from subgoal.experiments.config import dotted_get
-    from subgoal.experiments.studies.choose import SWEEP_FILE, choose_from_sweeps
-
-    out = {}
-    for condition, rows in by_condition.items():
-        trials = [t for t, _ in rows]
-        folders = [trial_dir(study_dir, t) for t in trials]
-        if not trials[0].choose or not all((f / SWEEP_FILE).is_file() for f in folders):
-            continue
-        record = choose_from_sweeps(folders, [read_json(f / SWEEP_FILE) for f in folders])
-        ran = trials[0].config()
-        changed = {k: v for k, v in record["chosen"].items() if dotted_get(ran, k) != v}
-        options = ", ".join(f"{k.removeprefix('agent.')}={v}" for k, v in changed.items()) or "as trained"
-        tests = [{k: v for k, v in test.items() if k != "run"} for test in record["test"]]
-        out[f"{condition}{CHOSEN}{options}"] = list(zip(trials, tests))
-    return out
 
 
 def _chosen_note(chosen) -> list[str]:
@@ -375,71 +328,6 @@ def _adopted_note(adopted) -> list[str]:
     ]
 
 
-def study_verdicts(study_dir: Path, study: Study | None = None, by_condition=None, runs=None) -> list:
-    """Each claim of the study judged on its finished trials (None where too few have finished);
-    ``runs`` the trials' metrics by name where the caller has read them already."""
-    from subgoal.experiments.studies.claims import verdict
-
-    study_dir = Path(study_dir)
-    study = study or load_study_dir(study_dir)
-    if by_condition is None:
-        by_condition = defaultdict(list)
-        for trial in study.trials:
-            if (trial_dir(study_dir, trial) / "test.json").is_file():
-                by_condition[trial.condition].append((trial, read_json(trial_dir(study_dir, trial) / "test.json")))
-    if runs is None:
-        runs = {t.name: read_metrics(trial_dir(study_dir, t)) for rows in by_condition.values() for t, _ in rows}
-    out = []
-    for claim in study.claims:
-        read = METRICS[claim.metric][1]
-        values = {
-            c: [read(runs[t.name], test, claim.until) for t, test in by_condition.get(c, [])]
-            for c in (claim.a, claim.b)
-        }
-        out.append((claim, verdict(claim, values)))
-    return out
-
-
-def verdict_cells(claim, result) -> list[str]:
-    """ours (a, b, a - b [interval], the margin and seeds) and the verdict, as table cells."""
-    if result is None:
-        return ["waiting for two finished trials of each condition", "–"]
-    margin = f"; margin ±{result.margin:g}" if result.margin is not None else ""
-    seeds = f"{len(result.a_values)} v {len(result.b_values)} seeds"
-    return [
-        f"{claim.describe()}: {np.mean(result.a_values):.3f} vs {np.mean(result.b_values):.3f}, "
-        f"a − b = {result.difference:+.3f} [{result.low:+.3f}, {result.high:+.3f}]{margin}; {seeds}",
-        f"**{result.verdict}**",
-    ]
-
-
-def rule_statement() -> str:
-    """How every verdict is decided, for the reports."""
-    return (
-        f"Verdicts (`subgoal.experiments.studies.claims`): Welch's t over seeds, each one-sided test at level "
-        f"{LEVEL:g}; the interval is the matching {1 - 2 * LEVEL:.0%} Welch interval of a − b. `greater`/`less` "
-        "holds when it lies on the claimed side of zero and does not hold when it lies on the other; `equal` "
-        "(two one-sided tests) holds when it lies inside ± the metric's margin (measured noise: "
-        "`benchmarks/claim_noise.py`) and does not hold when it lies beyond it; otherwise **not resolved**."
-    )
-
-
-def _claims_section(study_dir: Path, study: Study, by_condition, runs) -> list[str]:
-    if not study.claims:
-        return []
-    lines = [
-        "",
-        "The thesis's conclusion, claim by claim. " + rule_statement(),
-        "",
-        "| the thesis says | a | b | ours | verdict |",
-        "|---|---|---|---|---|",
-    ]
-    for claim, result in study_verdicts(study_dir, study, by_condition, runs):
-        short = [grid_point(study, c) for c in (claim.a, claim.b)]
-        lines.append(f"| {claim.says} | {short[0]} | {short[1]} | " + " | ".join(verdict_cells(claim, result)) + " |")
-    return lines
-
-
 def _configuration_differences(study_dir: Path, by_condition: dict) -> dict[tuple[str, tuple], list[int]]:
     """The seeds of each condition's finished trials that ran agent settings other than today's
     resolution of the study, grouped by (condition, their differences)."""
@@ -457,72 +345,6 @@ def _mean_of_finite(values: list[float]) -> str:
     if not finite:
         return "–"
     return f"{np.mean(finite):.1f}" + ("" if len(finite) == len(values) else f" ({len(finite)} of {len(values)})")
-
-
-def claims_summary(study_dirs: list[Path]) -> str:
-    """Every claim of the given studies in one table: the thesis's words, ours, the verdict; then the
-    count of each verdict and the claims that rest on the same runs (not independent evidence)."""
-    lines = [rule_statement(), "", "| study | the thesis says | a | b | ours | verdict |", "|---|---|---|---|---|---|"]
-    counts: Counter = Counter()
-    sharing: dict[tuple[str, ...], list[str]] = defaultdict(list)
-    for study_dir in study_dirs:
-        study = load_study_dir(study_dir)
-        for claim, result in study_verdicts(study_dir, study):
-            points = " | ".join(grid_point(study, c) for c in (claim.a, claim.b))
-            lines.append(
-                f"| {study.name} | {claim.says} | {points} | " + " | ".join(verdict_cells(claim, result)) + " |"
-            )
-            counts[result.verdict if result is not None else "waiting"] += 1
-            for condition in (claim.a, claim.b):
-                sharing[_runs_of(study_dir, study, condition)].append(f"{study.name}: {claim.says}")
-    total = sum(counts.values())
-    lines += [
-        "",
-        f"Of {total} claims: " + ", ".join(f"{counts[v]} {v}" for v in (*VERDICTS, "waiting") if counts[v]) + ".",
-    ]
-    shared = {key: says for key, says in sharing.items() if len(says) > 1}
-    if shared:
-        lines += [
-            "",
-            "Claims that rest on the same runs (one set of trials, adopted ones by their source, serves each):",
-        ]
-        lines += [
-            f"- {len(says)} claims on {_shorten(runs)}: " + "; ".join(says)
-            for runs, says in sorted(shared.items(), key=lambda item: -len(item[1]))
-        ]
-    return "\n".join(lines) + "\n"
-
-
-def _runs_of(study_dir: Path, study: Study, condition: str) -> tuple[str, ...]:
-    """The runs behind a condition's finished trials: an adopted trial's source, else the trial itself."""
-    sources = []
-    for trial in study.trials:
-        folder = trial_dir(study_dir, trial)
-        if trial.condition != condition or not (folder / "test.json").is_file():
-            continue
-        adopted = folder / "adopted.json"
-        if adopted.is_file():  # a trial of another study, or a run of its own
-            source = Path(read_json(adopted)["source"])
-            sources.append(
-                f"{source.parent.parent.name}/{source.name}" if source.parent.name == "trials" else source.name
-            )
-        else:
-            sources.append(f"{study.name}/{trial.name}")
-    return tuple(sorted(sources))
-
-
-def _shorten(runs: tuple[str, ...]) -> str:
-    """A set of runs named by their common name and seeds, where they share one."""
-    stems = {r.rsplit("-s", 1)[0] for r in runs}
-    if len(stems) == 1:
-        return f"{stems.pop()} (seeds {', '.join(r.rsplit('-s', 1)[1] for r in runs)})"
-    return ", ".join(runs)
-
-
-def grid_point(study: Study, condition: str) -> str:
-    """A condition's name without its algorithm and world: the grid point."""
-    trial = next(t for t in study.trials if t.condition == condition)
-    return condition.removeprefix(f"{trial.algo}-{Path(trial.env).stem}-")
 
 
 def _machines(results: list[dict]) -> str:

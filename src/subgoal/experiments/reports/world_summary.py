@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from subgoal.errors import UsageError
-from subgoal.experiments.reports.study_report import chosen_trials, finished_trials, grid_point, load_study_dir
+from subgoal.experiments.reports.study_trials import chosen_trials, finished_trials, grid_point, load_study_dir
 from subgoal.experiments.studies.claims import LEVEL, MARGINS, Claim, difference_interval, judge
 
 METRIC = "test_success"
