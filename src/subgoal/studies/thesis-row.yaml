@@ -23,3 +23,44 @@ thesis:
   rcvl-FourRooms-15x15-preset=thesis: "success 0.96 at 25k, test 0.98 (Table 5.5)"
   rcvl-Empty-15x15-preset=thesis: "13.76 steps (Table 5.4)"
 conclusion: "RCVL reaches a test success of 0.98 in FourRooms and 13.76 steps in the Empty room (Tables 5.4-5.5)"
+claims:  # each lever against --preset thesis, all alike: which of them closes the gap
+  - says: the original code's preset raises FourRooms test success over --preset thesis
+    metric: test_success
+    a: FourRooms-15x15-preset=original
+    b: FourRooms-15x15-preset=thesis
+    expect: greater
+  - says: the original's Monte-Carlo tuples (no one-run tuples) raise FourRooms test success over --preset thesis
+    metric: test_success
+    a: FourRooms-15x15-mc_variant=original
+    b: FourRooms-15x15-preset=thesis
+    expect: greater
+  - says: hindsight successes that do not end the low level's run raise FourRooms test success over --preset thesis
+    metric: test_success
+    a: FourRooms-15x15-her.terminal_on_success=False
+    b: FourRooms-15x15-preset=thesis
+    expect: greater
+  - says: the original's 256x2 low-level network raises FourRooms test success over --preset thesis
+    metric: test_success
+    a: FourRooms-15x15-low.hidden=256,256
+    b: FourRooms-15x15-preset=thesis
+    expect: greater
+  - says: the original code's preset shortens the Empty room's steps per success below --preset thesis's
+    metric: test_mean_steps
+    a: Empty-15x15-preset=original
+    b: Empty-15x15-preset=thesis
+    expect: less
+  - says: the original's Monte-Carlo tuples (no one-run tuples) shorten the Empty room's steps per success below --preset thesis's
+    metric: test_mean_steps
+    a: Empty-15x15-mc_variant=original
+    b: Empty-15x15-preset=thesis
+    expect: less
+  - says: hindsight successes that do not end the low level's run shorten the Empty room's steps per success below --preset thesis's
+    metric: test_mean_steps
+    a: Empty-15x15-her.terminal_on_success=False
+    b: Empty-15x15-preset=thesis
+    expect: less
+  - says: the original's 256x2 low-level network shortens the Empty room's steps per success below --preset thesis's
+    metric: test_mean_steps
+    a: Empty-15x15-low.hidden=256,256
+    b: Empty-15x15-preset=thesis
+    expect: less

@@ -66,9 +66,9 @@ def claims_section(study_dir: Path, study: Study, by_condition, runs) -> list[st
         return []
     lines = [
         "",
-        "The thesis's conclusion, claim by claim. " + rule_statement(),
+        "The study's claims, one by one. " + rule_statement(),
         "",
-        "| the thesis says | a | b | ours | verdict |",
+        "| claim | a | b | ours | verdict |",
         "|---|---|---|---|---|",
     ]
     for claim, result in study_verdicts(study_dir, study, by_condition, runs):
@@ -80,7 +80,7 @@ def claims_section(study_dir: Path, study: Study, by_condition, runs) -> list[st
 def claims_summary(study_dirs: list[Path]) -> str:
     """Every claim of the given studies in one table: the thesis's words, ours, the verdict; then the
     count of each verdict and the claims that rest on the same runs (not independent evidence)."""
-    lines = [rule_statement(), "", "| study | the thesis says | a | b | ours | verdict |", "|---|---|---|---|---|---|"]
+    lines = [rule_statement(), "", "| study | claim | a | b | ours | verdict |", "|---|---|---|---|---|---|"]
     counts: Counter = Counter()
     sharing: dict[tuple[str, ...], list[str]] = defaultdict(list)
     for study_dir in study_dirs:
