@@ -12,6 +12,7 @@ from helpers import metrics_without_wall, outcome
 
 from subgoal.cli import main
 from subgoal.errors import UsageError
+from subgoal.experiments.commands import core_time
 from subgoal.experiments.files import read_json
 from subgoal.experiments.machine import machine
 from subgoal.experiments.reports.intervals import improvement_probabilities, interval_estimates
@@ -412,6 +413,10 @@ def test_status_names_each_trials_state_and_the_episodes_left_without_running_an
     assert lines[3].split()[:2] == ["failed", failed.name] and lines[3].endswith("ValueError: the world is gone")
     assert lines[4].split() == ["not", "started", "ddqn-her-Empty-5x5-q.lr=0.01-s0", "50", "episodes"]
     assert lines[5] == "1 finished, 1 interrupted, 1 failed, 1 not started; 100 episodes left to train"
+    # the others are other conditions of its algorithm in its world: its pace, 100 episodes of it
+    wall = read_json(out / "trials" / "ddqn-her-Empty-5x5-q.lr=0.0003-s0" / "test.json")["wall_seconds"]
+    pace = f"at the pace of this study's finished trials: {core_time(wall / 50 * 100)} of training ("
+    assert lines[6].startswith(pace)
     lock = RunLock(interrupted)  # a live process training it
     assert status()[2].split()[:2] == ["running", interrupted.name]
     lock.release()
@@ -547,3 +552,27 @@ def test_learning_curves_one_panel_a_world_beyond_two_worlds(tmp_path):
     assert size(DETAILED_WORLDS) == (4 * one_row, 2 * panel_width)
     assert size(DETAILED_WORLDS + 1) == (one_row, (DETAILED_WORLDS + 1) * panel_width)
     assert size(COMPACT_COLUMNS + 1) == (2 * one_row, COMPACT_COLUMNS * panel_width)
+
+
+def test_the_pace_left_counts_a_condition_first_then_its_algorithm_in_its_world_else_says_unknown():
+    from types import SimpleNamespace
+
+    from subgoal.experiments.commands import _pace_left
+
+    def trial(condition, algo="rcvl", env="Empty-5x5"):
+        return SimpleNamespace(condition=condition, algo=algo, env=env)
+
+    done = {"state": "finished", "adopted": False, "budget": 0, "episodes": 100, "episode": 100, "env_steps": 5000}
+    trials = [trial("a"), trial("b"), trial("a"), trial("c"), trial("d", env="FourRooms-15x15"), trial("e")]
+    states = [
+        {**done, "wall_seconds": 3600.0},  # condition a: 36 s an episode
+        {**done, "wall_seconds": 360.0},  # condition b: 3.6 s an episode
+        {**done, "state": "not started", "episode": 0},  # a: its own pace, 100 episodes
+        {**done, "state": "interrupted", "episode": 50},  # c: rcvl's in Empty-5x5, the median 19.8 s, 50 episodes
+        {**done, "state": "not started", "episode": 0},  # d: no rcvl trial finished in FourRooms-15x15
+        {**done, "adopted": True, "wall_seconds": 1.0},  # adopted: another study's pace, not counted
+    ]
+    text = _pace_left(trials, states)
+    assert text.startswith(f"at the pace of this study's finished trials: {core_time(3600 + 19.8 * 50)} of training")
+    assert ", and 1 trial(s) with no finished trial of their algorithm in their world" in text
+    assert _pace_left(trials[4:5], states[4:5]) == ""

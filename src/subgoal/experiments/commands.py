@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import json
+import statistics
 import sys
-from collections import Counter
+from collections import Counter, defaultdict
 from pathlib import Path
 
 from subgoal.experiments.files import atomic_write_text
@@ -293,7 +294,44 @@ def _study_status(study, out: Path, only: list[str] | None) -> int:
     summary = ", ".join(f"{counts[k]} {k}" for k in STATES if counts[k])
     adopted = sum(1 for s in states if s.get("adopted"))
     print(f"{summary}{f' ({adopted} adopted)' if adopted else ''}; {' and '.join(left)} left to train")
+    if unfinished and (pace := _pace_left(trials, states)):
+        print(pace)
     return 0
+
+
+def core_time(seconds: float) -> str:
+    """A training time as a planner reads it: hours from one up, else minutes."""
+    if seconds >= 3600:
+        return f"about {seconds / 3600:.1f} core-hours"
+    return f"about {seconds / 60:.0f} core-minutes" if seconds >= 60 else "under a core-minute"
+
+
+def _pace_left(trials, states) -> str:
+    """The training time left at the pace of the finished trials trained here (adopted ones ran
+    elsewhere): each unfinished trial at the median seconds per episode (per environment step, for
+    a budget of steps) of its condition's finished trials, else of its algorithm's in its world."""
+    paces: dict[tuple, list[float]] = defaultdict(list)
+    for trial, s in zip(trials, states):
+        if s["state"] == "finished" and not s["adopted"] and s.get("wall_seconds"):
+            work = s["env_steps"] if s["budget"] else s["episodes"]
+            for key in (trial.condition, (trial.algo, trial.env)):
+                paces[key].append(s["wall_seconds"] / max(work, 1))
+    seconds, unknown = 0.0, 0
+    for trial, s in zip(trials, states):
+        if s["state"] == "finished":
+            continue
+        pace = paces.get(trial.condition) or paces.get((trial.algo, trial.env))
+        if not pace:
+            unknown += 1
+            continue
+        left = max(s["budget"] - s["env_steps"], 0) if s["budget"] else s["episodes"] - s["episode"]
+        seconds += statistics.median(pace) * left
+    if unknown == len([s for s in states if s["state"] != "finished"]):
+        return ""
+    text = f"at the pace of this study's finished trials: {core_time(seconds)} of training"
+    if unknown:
+        text += f", and {unknown} trial(s) with no finished trial of their algorithm in their world"
+    return text + " (wall-clock beside other work: an upper bound; tests after training not counted)"
 
 
 STATES = ("finished", "running", "interrupted", "failed", "not started")

@@ -115,7 +115,8 @@ def trial_state(study_dir: Path, trial: Trial) -> dict:
     ``running`` (a live process holds its lock), ``interrupted`` (a run without its test: the next
     study run resumes it), ``failed`` (its error.txt) or ``not started``; ``episode`` is the last
     evaluated episode, ``episodes`` the trial's length, ``budget`` its environment steps (0: none) and
-    ``env_steps`` those spent by its last evaluation; ``differs``, for a trial with a directory, the
+    ``env_steps`` those spent by its last evaluation (a finished trial's: all, beside its training's
+    ``wall_seconds``); ``differs``, for a trial with a directory, the
     agent keys it ran with that today's resolution of the study would set otherwise."""
     from subgoal.experiments.files import read_json, read_metric_rows
     from subgoal.experiments.runs.rundir import is_held, is_run_dir
@@ -135,6 +136,8 @@ def trial_state(study_dir: Path, trial: Trial) -> dict:
             "state": "finished",
             "episode": episodes,
             "success": test.get("success_rate"),
+            "wall_seconds": test.get("wall_seconds"),
+            "env_steps": test.get("env_steps", 0),
             "adopted": adopted,
             "after_training": after_training_state(path, trial),
         }
