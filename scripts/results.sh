@@ -230,7 +230,7 @@ if wanted thesis-studies; then
   echo
   for name in $THESIS_STUDIES; do
     dir=results/runs/studies/$name
-    echo "- \`$name\`: $($S study $dir/study.yaml --status --out $dir | tail -1)"
+    echo "- \`$name\`: $($S study $dir/study.yaml --status --out $dir | grep "left to train$")"
   done
   echo
   for name in $THESIS_STUDIES; do
