@@ -288,15 +288,22 @@ def _study_status(study, out: Path, only: list[str] | None) -> int:
     by_episodes = [s for s in unfinished if not s["budget"]]
     left = []
     if by_episodes or not by_steps:
-        left.append(f"{sum(s['episodes'] - s['episode'] for s in by_episodes):,} episodes")
+        left.append(f"{sum(_work_left(s) for s in by_episodes):,} episodes")
     if by_steps:
-        left.append(f"{sum(max(s['budget'] - s['env_steps'], 0) for s in by_steps):,} environment steps")
+        left.append(f"{sum(_work_left(s) for s in by_steps):,} environment steps")
     summary = ", ".join(f"{counts[k]} {k}" for k in STATES if counts[k])
     adopted = sum(1 for s in states if s.get("adopted"))
     print(f"{summary}{f' ({adopted} adopted)' if adopted else ''}; {' and '.join(left)} left to train")
-    if unfinished and (pace := _pace_left(trials, states)):
+    if pace := _pace_left(trials, states):
         print(pace)
     return 0
+
+
+def _work_left(state: dict) -> int:
+    """What a trial has left to train: environment steps under a budget of them, else episodes."""
+    if state["budget"]:
+        return max(state["budget"] - state["env_steps"], 0)
+    return state["episodes"] - state["episode"]
 
 
 def core_time(seconds: float) -> str:
@@ -316,17 +323,15 @@ def _pace_left(trials, states) -> str:
             work = s["env_steps"] if s["budget"] else s["episodes"]
             for key in (trial.condition, (trial.algo, trial.env)):
                 paces[key].append(s["wall_seconds"] / max(work, 1))
+    pending = [(trial, s) for trial, s in zip(trials, states) if s["state"] != "finished"]
     seconds, unknown = 0.0, 0
-    for trial, s in zip(trials, states):
-        if s["state"] == "finished":
-            continue
+    for trial, s in pending:
         pace = paces.get(trial.condition) or paces.get((trial.algo, trial.env))
         if not pace:
             unknown += 1
             continue
-        left = max(s["budget"] - s["env_steps"], 0) if s["budget"] else s["episodes"] - s["episode"]
-        seconds += statistics.median(pace) * left
-    if unknown == len([s for s in states if s["state"] != "finished"]):
+        seconds += statistics.median(pace) * _work_left(s)
+    if unknown == len(pending):  # nothing left, or nothing to go by
         return ""
     text = f"at the pace of this study's finished trials: {core_time(seconds)} of training"
     if unknown:

@@ -85,14 +85,16 @@ def claims_summary(study_dirs: list[Path]) -> str:
     sharing: dict[tuple[str, ...], list[str]] = defaultdict(list)
     for study_dir in study_dirs:
         study = load_study_dir(study_dir)
-        for claim, result in study_verdicts(study_dir, study):
+        by_condition = finished_trials(study_dir, study)[0]
+        for claim, result in study_verdicts(study_dir, study, by_condition):
             points = " | ".join(grid_point(study, c) for c in (claim.a, claim.b))
             lines.append(
                 f"| {study.name} | {claim.says} | {points} | " + " | ".join(verdict_cells(claim, result)) + " |"
             )
             counts[result.verdict if result is not None else "waiting"] += 1
             for condition in (claim.a, claim.b):
-                sharing[_runs_of(study_dir, study, condition)].append(f"{study.name}: {claim.says}")
+                runs = _runs_of(study_dir, study.name, [t for t, _ in by_condition.get(condition, [])])
+                sharing[runs].append(f"{study.name}: {claim.says}")
     total = sum(counts.values())
     lines += [
         "",
@@ -111,21 +113,18 @@ def claims_summary(study_dirs: list[Path]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _runs_of(study_dir: Path, study: Study, condition: str) -> tuple[str, ...]:
+def _runs_of(study_dir: Path, study_name: str, finished: list) -> tuple[str, ...]:
     """The runs behind a condition's finished trials: an adopted trial's source, else the trial itself."""
     sources = []
-    for trial in study.trials:
-        folder = trial_dir(study_dir, trial)
-        if trial.condition != condition or not (folder / "test.json").is_file():
-            continue
-        adopted = folder / "adopted.json"
+    for trial in finished:
+        adopted = trial_dir(study_dir, trial) / "adopted.json"
         if adopted.is_file():  # a trial of another study, or a run of its own
             source = Path(read_json(adopted)["source"])
             sources.append(
                 f"{source.parent.parent.name}/{source.name}" if source.parent.name == "trials" else source.name
             )
         else:
-            sources.append(f"{study.name}/{trial.name}")
+            sources.append(f"{study_name}/{trial.name}")
     return tuple(sorted(sources))
 
 

@@ -81,9 +81,9 @@ def _test_after_training(path: Path, trial: Trial) -> None:
     if trial.choose and not (path / SWEEP_FILE).is_file():
         atomic_write_json(path / SWEEP_FILE, sweep_run(path, list(trial.choose)))
     for setting in trial.also_test:
+        # as `subgoal eval --set ... --out` writes it; a fresh load each, so no setting carries over
         file = path / extra_test_file(setting)
-        if not file.is_file():  # as `subgoal eval --set ... --out` writes it; a fresh load, so that no
-            # setting carries over into the next
+        if not file.is_file():
             atomic_write_json(file, Trainer.load(path, quiet=True).test_with(dotted_to_nested(setting)))
 
 
