@@ -12,7 +12,6 @@ from helpers import metrics_without_wall, outcome
 
 from subgoal.cli import main
 from subgoal.errors import UsageError
-from subgoal.experiments.commands import core_time
 from subgoal.experiments.files import read_json
 from subgoal.experiments.machine import machine
 from subgoal.experiments.reports.intervals import improvement_probabilities, interval_estimates
@@ -20,6 +19,7 @@ from subgoal.experiments.reports.study_report import study_report
 from subgoal.experiments.runs.rundir import RunLock
 from subgoal.experiments.studies.claims import MARGINS, Claim, difference_interval, judge
 from subgoal.experiments.studies.executors import run_trials, trial_dir
+from subgoal.experiments.studies.progress import core_time
 from subgoal.experiments.studies.spec import load_study, parse_study
 
 TINY = {
@@ -557,7 +557,7 @@ def test_learning_curves_one_panel_a_world_beyond_two_worlds(tmp_path):
 def test_the_pace_left_counts_a_condition_first_then_its_algorithm_in_its_world_else_says_unknown():
     from types import SimpleNamespace
 
-    from subgoal.experiments.commands import _pace_left
+    from subgoal.experiments.studies.progress import pace_left
 
     def trial(condition, algo="rcvl", env="Empty-5x5"):
         return SimpleNamespace(condition=condition, algo=algo, env=env)
@@ -572,7 +572,7 @@ def test_the_pace_left_counts_a_condition_first_then_its_algorithm_in_its_world_
         {**done, "state": "not started", "episode": 0},  # d: no rcvl trial finished in FourRooms-15x15
         {**done, "adopted": True, "wall_seconds": 1.0},  # adopted: another study's pace, not counted
     ]
-    text = _pace_left(trials, states)
+    text = pace_left(trials, states)
     assert text.startswith(f"at the pace of this study's finished trials: {core_time(3600 + 19.8 * 50)} of training")
     assert ", and 1 trial(s) with no finished trial of their algorithm in their world" in text
-    assert _pace_left(trials[4:5], states[4:5]) == ""
+    assert pace_left(trials[4:5], states[4:5]) == ""

@@ -5,9 +5,7 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import json
-import statistics
 import sys
-from collections import Counter, defaultdict
 from pathlib import Path
 
 from subgoal.experiments.files import atomic_write_text
@@ -260,90 +258,15 @@ def _cmd_study(args: argparse.Namespace) -> int:
 def _study_status(study, out: Path, only: list[str] | None) -> int:
     """Each selected trial's state, and what is left to train; runs nothing and writes nothing."""
     from subgoal.experiments.studies.executors import trial_state
+    from subgoal.experiments.studies.progress import status_lines
 
     trials = _selected(study, only)
     if refusal := _refusal(study, out, trials, only):
         print(f"subgoal study: error: {refusal}", file=sys.stderr)
         return 2
-    states = [trial_state(out, t) for t in trials]
     print(f"study {study.name}: {len(trials)} of {len(study.trials)} trials in {out}")
-    for s in states:
-        if s["state"] == "finished":
-            detail = f"test success {s['success']:.3f}" + (", adopted" if s["adopted"] else "")
-            detail += AFTER_TRAINING_NOTES.get(s["after_training"], "")
-        elif s["state"] == "failed":
-            detail = s["error"]
-        elif s["state"] == "not started":
-            detail = f"{s['budget']:,} environment steps" if s["budget"] else f"{s['episodes']} episodes"
-        elif s["budget"]:
-            detail = f"evaluated to {s['env_steps']:,} of {s['budget']:,} environment steps (episode {s['episode']})"
-        else:
-            detail = f"evaluated to episode {s['episode']} of {s['episodes']}"
-        if s.get("differs"):
-            detail += f"; ran another configuration than today's: {', '.join(s['differs'])}"
-        print(f"  {s['state']:<12} {s['name']}  {detail}")
-    counts = Counter(s["state"] for s in states)
-    unfinished = [s for s in states if s["state"] != "finished"]
-    by_steps = [s for s in unfinished if s["budget"]]
-    by_episodes = [s for s in unfinished if not s["budget"]]
-    left = []
-    if by_episodes or not by_steps:
-        left.append(f"{sum(_work_left(s) for s in by_episodes):,} episodes")
-    if by_steps:
-        left.append(f"{sum(_work_left(s) for s in by_steps):,} environment steps")
-    summary = ", ".join(f"{counts[k]} {k}" for k in STATES if counts[k])
-    adopted = sum(1 for s in states if s.get("adopted"))
-    print(f"{summary}{f' ({adopted} adopted)' if adopted else ''}; {' and '.join(left)} left to train")
-    if pace := _pace_left(trials, states):
-        print(pace)
+    print("\n".join(status_lines(trials, [trial_state(out, t) for t in trials])))
     return 0
-
-
-def _work_left(state: dict) -> int:
-    """What a trial has left to train: environment steps under a budget of them, else episodes."""
-    if state["budget"]:
-        return max(state["budget"] - state["env_steps"], 0)
-    return state["episodes"] - state["episode"]
-
-
-def core_time(seconds: float) -> str:
-    """A training time as a planner reads it: hours from one up, else minutes."""
-    if seconds >= 3600:
-        return f"about {seconds / 3600:.1f} core-hours"
-    return f"about {seconds / 60:.0f} core-minutes" if seconds >= 60 else "under a core-minute"
-
-
-def _pace_left(trials, states) -> str:
-    """The training time left at the pace of the finished trials trained here (adopted ones ran
-    elsewhere): each unfinished trial at the median seconds per episode (per environment step, for
-    a budget of steps) of its condition's finished trials, else of its algorithm's in its world."""
-    paces: dict[tuple, list[float]] = defaultdict(list)
-    for trial, s in zip(trials, states):
-        if s["state"] == "finished" and not s["adopted"] and s.get("wall_seconds"):
-            work = s["env_steps"] if s["budget"] else s["episodes"]
-            for key in (trial.condition, (trial.algo, trial.env)):
-                paces[key].append(s["wall_seconds"] / max(work, 1))
-    pending = [(trial, s) for trial, s in zip(trials, states) if s["state"] != "finished"]
-    seconds, unknown = 0.0, 0
-    for trial, s in pending:
-        pace = paces.get(trial.condition) or paces.get((trial.algo, trial.env))
-        if not pace:
-            unknown += 1
-            continue
-        seconds += statistics.median(pace) * _work_left(s)
-    if unknown == len(pending):  # nothing left, or nothing to go by
-        return ""
-    text = f"at the pace of this study's finished trials: {core_time(seconds)} of training"
-    if unknown:
-        text += f", and {unknown} trial(s) with no finished trial of their algorithm in their world"
-    return text + " (wall-clock beside other work: an upper bound; tests after training not counted)"
-
-
-STATES = ("finished", "running", "interrupted", "failed", "not started")
-AFTER_TRAINING_NOTES = {
-    "due": "; its tests after training (options sweep, also_test) are due (the next study run makes them)",
-    "lost": "; its tests after training were never made and its checkpoint is gone (retrain it to make them)",
-}
 
 
 # The thesis's main comparison; RCRL's successes use manual positioning, so it keeps a study and report of its own.
