@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from subgoal.experiments.studies.claims import LEVEL, MARGINS, Claim, difference_interval, judge
+from subgoal.experiments.studies.claims import LEVEL, MARGINS, METRICS, Claim, difference_interval, judge
 
 DRAWS = 20_000
 # A rate measured on DRAWS simulated studies has a standard error of about sqrt(LEVEL / DRAWS); the
@@ -61,3 +61,17 @@ def test_a_clear_difference_is_decided_and_a_close_one_is_not():
     assert judge(claim("equal"), *overlap[1:]) == "not resolved"  # no difference resolved is not equality
     assert judge(claim("equal"), *clear[1:]) == "does not hold"
     assert judge(claim("equal"), *same[1:]) == "holds"
+
+
+def test_the_curve_metrics_read_the_evaluations_up_to_their_episode():
+    episodes = np.arange(50, 1501, 50)  # 30 evaluations
+    run = {"episode": episodes, "success_rate": episodes / 1500}
+    run["success_rate"][-1] = np.nan  # an evaluation that logged no success rate is skipped
+    until = 1000
+    mean_all = METRICS["eval_success"][1](run, {}, until)
+    last_ten = METRICS["late_eval_success"][1](run, {}, until)
+    assert mean_all == pytest.approx(np.mean(episodes[:20] / 1500))
+    assert last_ten == pytest.approx(np.mean(episodes[10:20] / 1500))  # Table 5.5's last 500 episodes
+    assert METRICS["late_eval_success"][1](run, {}, None) == pytest.approx(np.mean(episodes[19:29] / 1500))
+    assert np.isnan(METRICS["late_eval_success"][1](run, {}, 10))  # no evaluation yet
+    assert set(MARGINS) == set(METRICS)  # every metric can be claimed equal, with its measured margin

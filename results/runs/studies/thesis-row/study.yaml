@@ -25,9 +25,11 @@ grid:
   - 256
   - 256
 thesis:
-  rcvl-FourRooms-15x15-preset=thesis: success 0.96 at 25k, test 0.98 (Table 5.5)
+  rcvl-FourRooms-15x15-preset=thesis: success 0.96 at 25k (its last 10 evaluations),
+    test 0.98 after 50k (Table 5.5)
   rcvl-Empty-15x15-preset=thesis: 13.76 steps (Table 5.4)
-conclusion: RCVL reaches a test success of 0.98 in FourRooms and 13.76 steps in the
+conclusion: RCVL reaches a success of 0.96 over its last 500 evaluation episodes to
+  episode 25,000 in FourRooms, and 0.98 in a test after 50,000; 13.76 steps in the
   Empty room (Tables 5.4-5.5)
 claims:
 - says: the original code's preset raises FourRooms test success over --preset thesis
@@ -50,6 +52,34 @@ claims:
 - says: the original's 256x2 low-level network raises FourRooms test success over
     --preset thesis
   metric: test_success
+  a: FourRooms-15x15-low.hidden=256,256
+  b: FourRooms-15x15-preset=thesis
+  expect: greater
+- says: the original code's preset raises FourRooms' success over the last 10 evaluations
+    to 25k (Table 5.5's 0.96) over --preset thesis
+  metric: late_eval_success
+  until: 25000
+  a: FourRooms-15x15-preset=original
+  b: FourRooms-15x15-preset=thesis
+  expect: greater
+- says: the original's Monte-Carlo tuples (no one-run tuples) raise FourRooms' success
+    over the last 10 evaluations to 25k (Table 5.5's 0.96) over --preset thesis
+  metric: late_eval_success
+  until: 25000
+  a: FourRooms-15x15-mc_variant=original
+  b: FourRooms-15x15-preset=thesis
+  expect: greater
+- says: hindsight successes that do not end the low level's run raise FourRooms' success
+    over the last 10 evaluations to 25k (Table 5.5's 0.96) over --preset thesis
+  metric: late_eval_success
+  until: 25000
+  a: FourRooms-15x15-her.terminal_on_success=False
+  b: FourRooms-15x15-preset=thesis
+  expect: greater
+- says: the original's 256x2 low-level network raises FourRooms' success over the
+    last 10 evaluations to 25k (Table 5.5's 0.96) over --preset thesis
+  metric: late_eval_success
+  until: 25000
   a: FourRooms-15x15-low.hidden=256,256
   b: FourRooms-15x15-preset=thesis
   expect: greater

@@ -5,7 +5,7 @@ A study file may list claims::
     claims:
       - says: unidirectional collection succeeds more often during learning   # the thesis, in a few words
         metric: eval_success            # a key of METRICS
-        until: 25000                    # curve metrics: the mean of the evaluations up to this episode
+        until: 25000                    # curve metrics: the evaluations up to this episode
         a: symmetric=False              # a condition of the study (its name's end after the world)
         b: symmetric=True
         expect: greater                 # a - b > 0; also "less", or "equal" for "converge to similar"
@@ -61,6 +61,20 @@ def _curve(column: str):
     return value
 
 
+def _last(column: str, evaluations: int = 10):
+    """The mean of the last ``evaluations`` evaluations to ``until``: the thesis's "mean success rate
+    after N episodes" (Table 5.5: the last 500 episodes, ten evaluations of 50), as the original
+    code logged it."""
+
+    def value(run: dict[str, np.ndarray], test: dict, until: int | None) -> float:
+        if column not in run:
+            return np.nan
+        within = np.isfinite(run[column]) & (run["episode"] <= (until if until is not None else np.inf))
+        return float(np.mean(run[column][within][-evaluations:])) if within.any() else np.nan
+
+    return value
+
+
 def _final(column: str):
     def value(run: dict[str, np.ndarray], test: dict, until: int | None) -> float:
         if column not in run:
@@ -78,6 +92,7 @@ METRICS = {
     "test_steps_over_optimal": ("final test steps / optimal", _test("steps_over_optimal")),
     "test_subgoals": ("final test subgoals per episode", _test("subgoals_per_episode")),
     "eval_success": ("mean evaluation success", _curve("success_rate")),
+    "late_eval_success": ("mean success of the last 10 evaluations", _last("success_rate")),
     "eval_low_success": ("mean evaluation low-level success", _curve("low_success")),
     "eval_subgoals": ("mean evaluation subgoals per episode", _curve("subgoals_per_episode")),
     "vicinity_size": ("mean vicinity size at the last evaluation", _final("vicinity_mean_size")),
@@ -144,14 +159,15 @@ def condition_named(end: str, conditions: list[str], where: str) -> str:
 # measures over the archived 25k-episode runs (the larger of the largest difference between two
 # trainings of one configuration and seed, and the median seed-to-seed standard deviation), rounded up.
 MARGINS = {
-    "test_success": 0.026,  # twins: 0.026 (Intel Xeon against AMD EPYC); seeds: 0.010
-    "test_mean_steps": 0.74,  # twins 0.736; seeds 0.357
-    "test_steps_over_optimal": 0.051,  # twins 0.0508; seeds 0.0202
-    "test_subgoals": 0.47,  # twins 0.467; seeds 0.200
-    "eval_success": 0.019,  # twins 0.0187; seeds 0.0105
-    "eval_low_success": 0.0077,  # twins 0.0076; seeds 0.0040
-    "eval_subgoals": 0.32,  # twins 0.313; seeds 0.176
-    "vicinity_size": 0.53,  # twins 0.50; seeds 0.530
+    "test_success": 0.026,  # twins: 0.026 (Intel Xeon against AMD EPYC); seeds: 0.0095
+    "test_mean_steps": 0.74,  # twins 0.736; seeds 0.405
+    "test_steps_over_optimal": 0.051,  # twins 0.0508; seeds 0.0216
+    "test_subgoals": 0.47,  # twins 0.467; seeds 0.147
+    "eval_success": 0.019,  # twins 0.0187; seeds 0.0061
+    "late_eval_success": 0.014,  # twins 0.014; seeds 0.0092
+    "eval_low_success": 0.0077,  # twins 0.0076; seeds 0.0041
+    "eval_subgoals": 0.32,  # twins 0.313; seeds 0.111
+    "vicinity_size": 0.54,  # twins 0.50; seeds 0.538
 }
 
 
