@@ -61,26 +61,16 @@ def _curve(column: str):
     return value
 
 
-def _last(column: str, evaluations: int = 10):
-    """The mean of the last ``evaluations`` evaluations to ``until``: the thesis's "mean success rate
-    after N episodes" (Table 5.5: the last 500 episodes, ten evaluations of 50), as the original
-    code logged it."""
+def _last(column: str, evaluations: int):
+    """The mean of the last ``evaluations`` logged values to ``until``. Ten evaluations are the
+    thesis's "mean success rate after N episodes" (Table 5.5: the last 500 episodes, ten evaluations
+    of 50), as the original code logged it; one is the last value itself."""
 
     def value(run: dict[str, np.ndarray], test: dict, until: int | None) -> float:
         if column not in run:
             return np.nan
         within = np.isfinite(run[column]) & (run["episode"] <= (until if until is not None else np.inf))
         return float(np.mean(run[column][within][-evaluations:])) if within.any() else np.nan
-
-    return value
-
-
-def _final(column: str):
-    def value(run: dict[str, np.ndarray], test: dict, until: int | None) -> float:
-        if column not in run:
-            return np.nan
-        within = np.isfinite(run[column]) & (run["episode"] <= (until if until is not None else np.inf))
-        return float(run[column][within][-1]) if within.any() else np.nan
 
     return value
 
@@ -92,10 +82,10 @@ METRICS = {
     "test_steps_over_optimal": ("final test steps / optimal", _test("steps_over_optimal")),
     "test_subgoals": ("final test subgoals per episode", _test("subgoals_per_episode")),
     "eval_success": ("mean evaluation success", _curve("success_rate")),
-    "late_eval_success": ("mean success of the last 10 evaluations", _last("success_rate")),
+    "late_eval_success": ("mean success of the last 10 evaluations", _last("success_rate", evaluations=10)),
     "eval_low_success": ("mean evaluation low-level success", _curve("low_success")),
     "eval_subgoals": ("mean evaluation subgoals per episode", _curve("subgoals_per_episode")),
-    "vicinity_size": ("mean vicinity size at the last evaluation", _final("vicinity_mean_size")),
+    "vicinity_size": ("mean vicinity size at the last evaluation", _last("vicinity_mean_size", evaluations=1)),
 }
 
 
